@@ -1,0 +1,45 @@
+# Column inspection toolkit. `make help` lists the targets.
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed-stamp
+export MUJOCO_GL ?= egl
+
+.PHONY: help setup mission test test-fast library view bench lint format
+
+help:  ## list the targets
+	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+setup: $(STAMP)  ## create .venv and install the project into it
+
+mission: $(STAMP)  ## play the default simulated mission
+	$(PY) -m player mission
+
+test: $(STAMP)  ## run the whole test suite, slow physics cases included
+	$(PY) -m pytest
+
+test-fast: $(STAMP)  ## run the tests without the slow end-to-end cases
+	$(PY) -m pytest -m 'not slow'
+
+library: $(STAMP)  ## regenerate the transition trajectory library
+	$(PY) -m trajopt build
+
+view: $(STAMP)  ## animate a library trajectory in Meshcat: make view NAME=down
+	$(PY) -m trajopt view $(NAME)
+
+bench: $(STAMP)  ## run the benchmarks: prints a table, writes bench/results.json
+	$(PY) -m bench
+
+lint: $(STAMP)  ## ruff check and format check
+	$(PY) -m ruff check .
+	$(PY) -m ruff format --check .
+
+format: $(STAMP)  ## apply ruff's formatting and safe fixes
+	$(PY) -m ruff format .
+	$(PY) -m ruff check --fix .

@@ -1,0 +1,101 @@
+"""Conversion between pinocchio's and MuJoCo's state vectors for the same robot.
+
+pinocchio: ``q = [p (3), quat xyzw (4), joints]``, ``v = [v_base_in_base, omega_base_in_base,
+joint rates]``. MuJoCo (free joint): ``qpos = [p (3), quat wxyz (4), joints]``,
+``qvel = [v_base_in_world, omega_base_in_base, joint rates]``, joints in MuJoCo's order.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from models.robot_model import RobotModel
+
+
+@dataclass(frozen=True, slots=True)
+class StateConversion:
+    """Index maps between the two orders.
+
+    Attributes:
+        mj_of_pin: for each pinocchio joint (in its order), the index of that joint among
+            MuJoCo's non-root joints.
+        qpos_offset: index in MuJoCo's qpos of the robot's free joint.
+        qvel_offset: index in MuJoCo's qvel of the robot's free joint.
+    """
+
+    mj_of_pin: np.ndarray
+    qpos_offset: int = 0
+    qvel_offset: int = 0
+
+    @classmethod
+    def from_names(cls, robot: RobotModel, mujoco_joint_names: list[str],
+                   qpos_offset: int = 0, qvel_offset: int = 0) -> StateConversion:
+        """Build the maps from MuJoCo's joint names (root excluded)."""
+        position = {name: k for k, name in enumerate(mujoco_joint_names)}
+        missing = [n for n in robot.joint_names if n not in position]
+        if missing:
+            raise ValueError(f"MuJoCo model lacks joints {missing}")
+        return cls(np.array([position[n] for n in robot.joint_names]), qpos_offset, qvel_offset)
+
+    @classmethod
+    def from_mujoco(cls, robot: RobotModel, model: mujoco.MjModel,
+                    root_joint: str = "root") -> StateConversion:
+        """Build the maps for a compiled MuJoCo model whose robot has free joint ``root_joint``."""
+        root = model.joint(root_joint).id
+        names = [model.joint(j).name for j in range(root + 1, root + 1 + len(robot.joint_names))]
+        conversion = cls.from_names(robot, names, int(model.jnt_qposadr[root]),
+                                    int(model.jnt_dofadr[root]))
+        return conversion
+
+    def q_to_qpos(self, q: np.ndarray) -> np.ndarray:
+        """pinocchio q -> the robot's slice of MuJoCo qpos."""
+        qpos = np.empty_like(q)
+        qpos[:3] = q[:3]
+        qpos[3] = q[6]
+        qpos[4:7] = q[3:6]
+        qpos[7 + self.mj_of_pin] = q[7:]
+        return qpos
+
+    def qpos_to_q(self, qpos: np.ndarray) -> np.ndarray:
+        """The robot's slice of MuJoCo qpos -> pinocchio q."""
+        q = np.empty_like(qpos)
+        q[:3] = qpos[:3]
+        q[3:6] = qpos[4:7]
+        q[6] = qpos[3]
+        q[7:] = qpos[7 + self.mj_of_pin]
+        return q
+
+    def qvel_to_v(self, qvel: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """MuJoCo qvel -> pinocchio v (the base's linear velocity rotated into the base)."""
+        v = np.empty_like(qvel)
+        rotation = _rotation_from_xyzw(q[3:7])
+        v[:3] = rotation.T @ qvel[:3]
+        v[3:6] = qvel[3:6]
+        v[6:] = qvel[6 + self.mj_of_pin]
+        return v
+
+    def v_to_qvel(self, v: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """pinocchio v -> MuJoCo qvel."""
+        qvel = np.empty_like(v)
+        qvel[:3] = _rotation_from_xyzw(q[3:7]) @ v[:3]
+        qvel[3:6] = v[3:6]
+        qvel[6 + self.mj_of_pin] = v[6:]
+        return qvel
+
+    def joint_to_mujoco(self, values: np.ndarray) -> np.ndarray:
+        """Per-joint vector in pinocchio order -> MuJoCo order."""
+        out = np.empty_like(values)
+        out[self.mj_of_pin] = values
+        return out
+
+
+def _rotation_from_xyzw(quat: np.ndarray) -> np.ndarray:
+    x, y, z, w = quat / np.linalg.norm(quat)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])

@@ -1,0 +1,13 @@
+"""Exceptions raised by the ``player`` package."""
+
+
+class PlayerError(Exception):
+    """Base class of every error raised by ``player``."""
+
+
+class SensorError(PlayerError):
+    """A sensor reading is unusable (NaN, inf, wrong shape); the message names it."""
+
+
+class BackendError(PlayerError):
+    """The simulator or the robot failed, or was used out of order."""

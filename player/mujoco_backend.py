@@ -1,0 +1,77 @@
+"""The MuJoCo backend: the column scene stepped at the control period."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from models.column import ColumnGeometry
+from models.mujoco_scene import ROOT_JOINT, build_scene
+from models.robot_model import RobotModel
+from models.state_conversion import StateConversion
+from player.backend import Backend, check_state
+from player.exceptions import BackendError
+from player.messages import RobotState
+
+
+@dataclass(frozen=True, slots=True)
+class MujocoBackendConfig:
+    """Settings of the simulated robot."""
+
+    damping: float = 1.0  # [N m s / rad] joint damping applied by :meth:`MujocoBackend.damp`
+    substeps: int = 1  # physics steps per control period
+
+
+class MujocoBackend(Backend):
+    """Simulated robot in the column; torques are clipped to the actuator limits by MuJoCo.
+
+    Args:
+        column: the column to simulate.
+        robot: the robot model (pinocchio side).
+        config: backend settings.
+    """
+
+    def __init__(self, column: ColumnGeometry, robot: RobotModel,
+                 config: MujocoBackendConfig = MujocoBackendConfig()) -> None:
+        self.column = column
+        self.robot = robot
+        self.config = config
+        self.model = build_scene(column)
+        self.data = mujoco.MjData(self.model)
+        self.dt = self.model.opt.timestep * config.substeps
+        self.conversion = StateConversion.from_mujoco(robot, self.model, ROOT_JOINT)
+        self.actuator_ids = np.array(
+            [self.model.actuator(n.removesuffix("_joint")).id for n in robot.actuated_joint_names])
+        self._dof = np.array([self.model.jnt_dofadr[self.model.joint(n).id]
+                              for n in robot.actuated_joint_names])
+        self._started = False
+
+    def reset(self) -> RobotState:
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("stand").id)
+        mujoco.mj_forward(self.model, self.data)
+        self._started = True
+        return self.state()
+
+    def state(self) -> RobotState:
+        """The current state, converted to pinocchio conventions and checked."""
+        q = self.conversion.qpos_to_q(self.data.qpos)
+        v = self.conversion.qvel_to_v(self.data.qvel, q)
+        check_state(q, v)
+        return RobotState(time=float(self.data.time), q=q, v=v)
+
+    def step(self, tau: np.ndarray) -> RobotState:
+        if not self._started:
+            raise BackendError("MujocoBackend.step called before reset")
+        if tau.shape != self.actuator_ids.shape or not np.all(np.isfinite(tau)):
+            raise BackendError(f"motor command must be {self.actuator_ids.shape[0]} finite "
+                               f"torques, got shape {tau.shape} with values {tau}")
+        self.data.ctrl[self.actuator_ids] = tau
+        for _ in range(self.config.substeps):
+            mujoco.mj_step(self.model, self.data)
+        return self.state()
+
+    def damp(self) -> RobotState:
+        tau = -self.config.damping * self.data.qvel[self._dof]
+        return self.step(np.clip(tau, -self.robot.tau_max, self.robot.tau_max))
