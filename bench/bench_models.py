@@ -21,8 +21,14 @@ def run() -> dict[str, dict]:
         mujoco.mj_step(model, data)
         samples[k] = time.perf_counter() - start
     return {
-        "mujoco_step_median": {"value": float(np.median(samples) * 1e6), "unit": "us",
-                               "note": "one 1 ms physics step of the column scene, robot standing"},
-        "mujoco_step_p99": {"value": float(np.percentile(samples, 99) * 1e6), "unit": "us",
-                            "note": "99th percentile of the same"},
+        "mujoco_step_median": {
+            "value": float(np.median(samples) * 1e6),
+            "unit": "us",
+            "note": "one 1 ms physics step of the column scene, robot standing",
+        },
+        "mujoco_step_p99": {
+            "value": float(np.percentile(samples, 99) * 1e6),
+            "unit": "us",
+            "note": "99th percentile of the same",
+        },
     }

@@ -14,8 +14,12 @@ def main(argv: list[str] | None = None) -> int:
     commands = parser.add_subparsers(dest="command", required=True)
     show = commands.add_parser("show", help="serve the robot and the column in Meshcat")
     show.add_argument("--column", default=str(DEFAULT_COLUMN_FILE), help="column TOML file")
-    show.add_argument("--seconds", type=float, default=None,
-                      help="stop serving after this many seconds (default: until Ctrl-C)")
+    show.add_argument(
+        "--seconds",
+        type=float,
+        default=None,
+        help="stop serving after this many seconds (default: until Ctrl-C)",
+    )
     args = parser.parse_args(argv)
 
     from models.meshcat_view import ColumnViewer  # visualisation is loaded only when asked
@@ -24,8 +28,11 @@ def main(argv: list[str] | None = None) -> int:
     robot = RobotModel()
     viewer = ColumnViewer(column, robot)
     x, y, yaw = column.robot_start
-    viewer.display(robot.standing_configuration(
-        column.center[0] + x, column.center[1] + y, yaw, column.trays[0].height))
+    viewer.display(
+        robot.standing_configuration(
+            column.center[0] + x, column.center[1] + y, yaw, column.trays[0].height
+        )
+    )
     print(f"Meshcat: open {viewer.url} (column {column.source})", flush=True)
     try:
         if args.seconds is None:

@@ -221,8 +221,10 @@ def column_from_dict(raw: dict, source: str = "<dict>") -> ColumnGeometry:
     if thickness >= spacing:
         raise fail("plate_thickness", "must be smaller than tray_spacing")
     friction = raw.get("friction", defaults.friction)
-    if isinstance(friction, bool) or not isinstance(friction, int | float) or not (
-        0.0 < friction <= 2.0
+    if (
+        isinstance(friction, bool)
+        or not isinstance(friction, int | float)
+        or not (0.0 < friction <= 2.0)
     ):
         raise fail("friction", f"must be a number in (0, 2], got {friction!r}")
     center = point("center", raw.get("center", list(defaults.center)))
@@ -241,7 +243,8 @@ def column_from_dict(raw: dict, source: str = "<dict>") -> ColumnGeometry:
             raise fail(where, "expected a table")
         unknown = set(raw_tray) - _TRAY_KEYS
         if unknown:
-            raise fail(f"{where}.{sorted(unknown)[0]}", f"unknown key (known: {sorted(_TRAY_KEYS)})")
+            key = sorted(unknown)[0]
+            raise fail(f"{where}.{key}", f"unknown key (known: {sorted(_TRAY_KEYS)})")
         if "manway_center" not in raw_tray:
             raise fail(f"{where}.manway_center", "missing")
         manway = Manway(
@@ -274,7 +277,7 @@ def column_from_dict(raw: dict, source: str = "<dict>") -> ColumnGeometry:
         if pattern in patterns[:index]:
             raise fail(f"trays[{index}].studs", "each tray needs a distinct stud pattern")
 
-    raw_start = raw.get("robot_start", None)
+    raw_start = raw.get("robot_start")
     if raw_start is None:
         start = defaults.robot_start
     else:

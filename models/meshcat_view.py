@@ -47,8 +47,9 @@ class ColumnViewer:
         zmq_url: an existing meshcat-server to use; a new one is started if ``None``.
     """
 
-    def __init__(self, column: ColumnGeometry, robot: RobotModel | None = None,
-                 zmq_url: str | None = None) -> None:
+    def __init__(
+        self, column: ColumnGeometry, robot: RobotModel | None = None, zmq_url: str | None = None
+    ) -> None:
         self.column = column
         self.robot = robot or RobotModel()
         self.viewer = meshcat.Visualizer(zmq_url=zmq_url) if zmq_url else meshcat.Visualizer()
@@ -71,22 +72,34 @@ class ColumnViewer:
             node = self.viewer["column"][f"tray{tray.index}"]
             for k, polygon in enumerate(plate_pieces(self.column, tray.index)):
                 node[f"plate{k}"].set_object(
-                    _prism(polygon, tray.height, self.column.plate_thickness), plate)
+                    _prism(polygon, tray.height, self.column.plate_thickness), plate
+                )
             for k, (x, y) in enumerate(tray.studs):
                 cylinder = mg.Cylinder(self.column.stud_height, self.column.stud_radius)
                 node[f"stud{k}"].set_object(cylinder, stud)
-                pose = mt.translation_matrix([
-                    self.column.center[0] + x, self.column.center[1] + y,
-                    tray.height + self.column.stud_height / 2])
+                pose = mt.translation_matrix(
+                    [
+                        self.column.center[0] + x,
+                        self.column.center[1] + y,
+                        tray.height + self.column.stud_height / 2,
+                    ]
+                )
                 node[f"stud{k}"].set_transform(pose @ mt.rotation_matrix(math.pi / 2, [1, 0, 0]))
 
     def display(self, q: np.ndarray) -> None:
         """Show the robot at configuration q (pinocchio order)."""
         self.robot_view.display(q)
 
-    def draw_arrow(self, name: str, origin: np.ndarray, vector: np.ndarray,
-                   color: int = 0xFF2020, scale: float = 0.004) -> None:
+    def draw_arrow(
+        self,
+        name: str,
+        origin: np.ndarray,
+        vector: np.ndarray,
+        color: int = 0xFF2020,
+        scale: float = 0.004,
+    ) -> None:
         """Draw (or move) a line from ``origin`` along ``vector`` [m] (e.g. a force [N] x scale)."""
         points = np.column_stack([origin, origin + scale * np.asarray(vector)]).astype(np.float32)
         self.viewer["arrows"][name].set_object(
-            mg.Line(mg.PointsGeometry(points), mg.LineBasicMaterial(color=color, linewidth=3)))
+            mg.Line(mg.PointsGeometry(points), mg.LineBasicMaterial(color=color, linewidth=3))
+        )

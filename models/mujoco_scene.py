@@ -40,8 +40,15 @@ def _robot_urdf_for_mujoco() -> str:
         for visual in list(link.findall("visual")):
             link.remove(visual)
     extension = ET.SubElement(root, "mujoco")
-    ET.SubElement(extension, "compiler", fusestatic="true", discardvisual="false",
-                  balanceinertia="false", boundmass="0", boundinertia="0")
+    ET.SubElement(
+        extension,
+        "compiler",
+        fusestatic="true",
+        discardvisual="false",
+        balanceinertia="false",
+        boundmass="0",
+        boundinertia="0",
+    )
     return ET.tostring(root, encoding="unicode")
 
 
@@ -49,13 +56,21 @@ def _rpy_to_quat_wxyz(rpy: tuple[float, float, float]) -> np.ndarray:
     quat = np.zeros(4)
     matrix = np.zeros(9)
     roll, pitch, yaw = rpy
-    cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch),
-                              math.sin(pitch), math.cos(yaw), math.sin(yaw))
-    rotation = np.array([
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr],
-    ])
+    cr, sr, cp, sp, cy, sy = (
+        math.cos(roll),
+        math.sin(roll),
+        math.cos(pitch),
+        math.sin(pitch),
+        math.cos(yaw),
+        math.sin(yaw),
+    )
+    rotation = np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
     matrix[:] = rotation.ravel()
     mujoco.mju_mat2Quat(quat, matrix)
     return quat
@@ -92,16 +107,25 @@ def robot_spec() -> mujoco.MjSpec:
         geom.rgba = [0.95, 0.45, 0.1, 1.0] if body.startswith("arm") else [0.3, 0.3, 0.32, 1.0]
     # Frames without mass become sites on the body that carries them.
     for foot in rd.FOOT_FRAMES:
-        spec.body(foot).add_site(name=foot, size=[rd.FOOT_RADIUS * 0.5] * 3,
-                                 rgba=[0.1, 0.6, 1.0, 1.0])
+        spec.body(foot).add_site(
+            name=foot, size=[rd.FOOT_RADIUS * 0.5] * 3, rgba=[0.1, 0.6, 1.0, 1.0]
+        )
     spec.body(rd.WHEEL_CONTACT_FRAME).add_site(name=rd.WHEEL_CONTACT_FRAME, size=[0.008] * 3)
     camera_body = spec.body(rd.CAMERA_FRAME)
     camera_body.add_site(name=rd.CAMERA_FRAME, size=[0.01] * 3)
     # MuJoCo cameras look along their -z with y up: the optical frame turned by pi about x.
-    camera_body.add_camera(name=rd.CAMERA_FRAME, quat=[0.0, 1.0, 0.0, 0.0], fovy=CAMERA_FOVY,
-                           resolution=[CAMERA_WIDTH, CAMERA_HEIGHT])
-    spec.add_sensor(name="imu_gyro", type=mujoco.mjtSensor.mjSENS_GYRO,
-                    objtype=mujoco.mjtObj.mjOBJ_SITE, objname=rd.CAMERA_FRAME)
+    camera_body.add_camera(
+        name=rd.CAMERA_FRAME,
+        quat=[0.0, 1.0, 0.0, 0.0],
+        fovy=CAMERA_FOVY,
+        resolution=[CAMERA_WIDTH, CAMERA_HEIGHT],
+    )
+    spec.add_sensor(
+        name="imu_gyro",
+        type=mujoco.mjtSensor.mjSENS_GYRO,
+        objtype=mujoco.mjtObj.mjOBJ_SITE,
+        objname=rd.CAMERA_FRAME,
+    )
     return spec
 
 
@@ -158,16 +182,30 @@ def add_column(spec: mujoco.MjSpec, column: ColumnGeometry) -> None:
             bottom = top - [0.0, 0.0, column.plate_thickness]
             mesh_name = f"tray{tray.index}_plate{k}"
             spec.add_mesh(name=mesh_name, uservert=np.vstack([top, bottom]).ravel().tolist())
-            world.add_geom(name=mesh_name, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=mesh_name,
-                           contype=WORLD_CONTYPE, conaffinity=WORLD_CONAFFINITY,
-                           friction=friction, rgba=list(PLATE_RGBA), condim=3)
+            world.add_geom(
+                name=mesh_name,
+                type=mujoco.mjtGeom.mjGEOM_MESH,
+                meshname=mesh_name,
+                contype=WORLD_CONTYPE,
+                conaffinity=WORLD_CONAFFINITY,
+                friction=friction,
+                rgba=list(PLATE_RGBA),
+                condim=3,
+            )
         for k, (x, y) in enumerate(tray.studs):
             world.add_geom(
-                name=f"tray{tray.index}_stud{k}", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                name=f"tray{tray.index}_stud{k}",
+                type=mujoco.mjtGeom.mjGEOM_CYLINDER,
                 size=[column.stud_radius, column.stud_height / 2, 0.0],
-                pos=[column.center[0] + x, column.center[1] + y,
-                     tray.height + column.stud_height / 2],
-                contype=0, conaffinity=0, rgba=list(STUD_RGBA))
+                pos=[
+                    column.center[0] + x,
+                    column.center[1] + y,
+                    tray.height + column.stud_height / 2,
+                ],
+                contype=0,
+                conaffinity=0,
+                rgba=list(STUD_RGBA),
+            )
     # The shell of the column, for the eye and the camera only.
     n_wall = 32
     top = column.trays[0].height + column.tray_spacing
@@ -176,17 +214,36 @@ def add_column(spec: mujoco.MjSpec, column: ColumnGeometry) -> None:
     for k in range(n_wall):
         angle = 2 * math.pi * k / n_wall
         world.add_geom(
-            name=f"wall{k}", type=mujoco.mjtGeom.mjGEOM_BOX,
+            name=f"wall{k}",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
             size=[0.005, wall_radius * math.tan(math.pi / n_wall), (top - bottom) / 2],
-            pos=[column.center[0] + wall_radius * math.cos(angle),
-                 column.center[1] + wall_radius * math.sin(angle), (top + bottom) / 2],
+            pos=[
+                column.center[0] + wall_radius * math.cos(angle),
+                column.center[1] + wall_radius * math.sin(angle),
+                (top + bottom) / 2,
+            ],
             quat=_rpy_to_quat_wxyz((0.0, 0.0, angle)).tolist(),
-            contype=0, conaffinity=0, rgba=[0.5, 0.52, 0.55, 0.25], group=2)
-    world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[3, 3, 0.1],
-                   pos=[column.center[0], column.center[1], bottom], rgba=[0.3, 0.3, 0.3, 1],
-                   contype=WORLD_CONTYPE, conaffinity=WORLD_CONAFFINITY, friction=friction)
-    world.add_light(name="top_light", pos=[column.center[0], column.center[1], top],
-                    dir=[0, 0, -1], diffuse=[0.8, 0.8, 0.8])
+            contype=0,
+            conaffinity=0,
+            rgba=[0.5, 0.52, 0.55, 0.25],
+            group=2,
+        )
+    world.add_geom(
+        name="floor",
+        type=mujoco.mjtGeom.mjGEOM_PLANE,
+        size=[3, 3, 0.1],
+        pos=[column.center[0], column.center[1], bottom],
+        rgba=[0.3, 0.3, 0.3, 1],
+        contype=WORLD_CONTYPE,
+        conaffinity=WORLD_CONAFFINITY,
+        friction=friction,
+    )
+    world.add_light(
+        name="top_light",
+        pos=[column.center[0], column.center[1], top],
+        dir=[0, 0, -1],
+        diffuse=[0.8, 0.8, 0.8],
+    )
 
 
 def scene_spec(column: ColumnGeometry) -> mujoco.MjSpec:
@@ -205,8 +262,9 @@ def scene_spec(column: ColumnGeometry) -> mujoco.MjSpec:
     robot = RobotModel()
     conversion = StateConversion.from_mujoco(robot, spec.compile(), ROOT_JOINT)
     x, y, yaw = column.robot_start
-    q = robot.standing_configuration(column.center[0] + x, column.center[1] + y, yaw,
-                                     ground_height=column.trays[0].height)
+    q = robot.standing_configuration(
+        column.center[0] + x, column.center[1] + y, yaw, ground_height=column.trays[0].height
+    )
     spec.add_key(name="stand", qpos=conversion.q_to_qpos(q).tolist())
     return spec
 

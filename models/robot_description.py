@@ -9,7 +9,8 @@ tables, so the two can never disagree on the physics.
 Arm layout (trunk frame: x forward, y left, z up), 5 DOF and 4 actuators::
 
     trunk --fixed--> arm_base --yaw(z)--> arm_turret --pitch(y)--> arm_boom
-          --extend(x, lead screw)--> arm_slider --wrist(y)--> arm_fork --wheel(y, passive)--> arm_wheel
+          --extend(x, lead screw)--> arm_slider --wrist(y)--> arm_fork
+          --wheel(y, passive)--> arm_wheel
 
 The yaw, pitch and wrist joints are driven by A1-class motors; the extension by a motor
 turning a lead screw (a linear force actuator here); the roller wheel spins freely.
@@ -79,30 +80,95 @@ ARM_MOUNT_IN_TRUNK = (0.10, 0.0, 0.057)  # [m] top of the trunk, ahead of its ce
 ARM_BASE_MASS = 0.25  # [kg] mounting bracket, lumped into the trunk
 
 ARM_JOINTS: tuple[ArmJoint, ...] = (
-    ArmJoint("arm_yaw_joint", "revolute", "arm_base", "arm_turret", (0.0, 0.0, 0.015),
-             (0, 0, 1), -1.6, 1.6, 33.5, 21.0, LEG_ARMATURE,
-             0.60, (0.0, 0.0, 0.025), (0.08, 0.08, 0.05)),
-    ArmJoint("arm_pitch_joint", "revolute", "arm_turret", "arm_boom", (0.0, 0.0, 0.05),
-             (0, 1, 0), -3.2, 2.2, 33.5, 21.0, LEG_ARMATURE,
-             0.90, (0.16, 0.0, 0.0), (0.35, 0.045, 0.045)),
-    ArmJoint("arm_extend_joint", "prismatic", "arm_boom", "arm_slider", (0.0, 0.0, 0.0),
-             (1, 0, 0), 0.0, 0.35, 250.0, 0.10, 0.5,
-             0.35, (0.20, 0.0, 0.0), (0.33, 0.03, 0.03)),
-    ArmJoint("arm_wrist_joint", "revolute", "arm_slider", "arm_fork", (0.37, 0.0, 0.0),
-             (0, 1, 0), -2.2, 2.2, 33.5, 21.0, LEG_ARMATURE,
-             0.30, (0.06, 0.0, 0.0), (0.12, 0.05, 0.03)),
-    ArmJoint("arm_wheel_joint", "revolute", "arm_fork", "arm_wheel", (0.12, 0.0, 0.0),
-             (0, 1, 0), -1.0e4, 1.0e4, 0.0, 100.0, 0.0,
-             0.15, (0.0, 0.0, 0.0), (WHEEL_RADIUS, 0.03, 0.0)),
+    ArmJoint(
+        "arm_yaw_joint",
+        "revolute",
+        "arm_base",
+        "arm_turret",
+        (0.0, 0.0, 0.015),
+        (0, 0, 1),
+        -1.6,
+        1.6,
+        33.5,
+        21.0,
+        LEG_ARMATURE,
+        0.60,
+        (0.0, 0.0, 0.025),
+        (0.08, 0.08, 0.05),
+    ),
+    ArmJoint(
+        "arm_pitch_joint",
+        "revolute",
+        "arm_turret",
+        "arm_boom",
+        (0.0, 0.0, 0.05),
+        (0, 1, 0),
+        -3.2,
+        2.2,
+        33.5,
+        21.0,
+        LEG_ARMATURE,
+        0.90,
+        (0.16, 0.0, 0.0),
+        (0.35, 0.045, 0.045),
+    ),
+    ArmJoint(
+        "arm_extend_joint",
+        "prismatic",
+        "arm_boom",
+        "arm_slider",
+        (0.0, 0.0, 0.0),
+        (1, 0, 0),
+        0.0,
+        0.35,
+        250.0,
+        0.10,
+        0.5,
+        0.35,
+        (0.20, 0.0, 0.0),
+        (0.33, 0.03, 0.03),
+    ),
+    ArmJoint(
+        "arm_wrist_joint",
+        "revolute",
+        "arm_slider",
+        "arm_fork",
+        (0.37, 0.0, 0.0),
+        (0, 1, 0),
+        -2.2,
+        2.2,
+        33.5,
+        21.0,
+        LEG_ARMATURE,
+        0.30,
+        (0.06, 0.0, 0.0),
+        (0.12, 0.05, 0.03),
+    ),
+    ArmJoint(
+        "arm_wheel_joint",
+        "revolute",
+        "arm_fork",
+        "arm_wheel",
+        (0.12, 0.0, 0.0),
+        (0, 1, 0),
+        -1.0e4,
+        1.0e4,
+        0.0,
+        100.0,
+        0.0,
+        0.15,
+        (0.0, 0.0, 0.0),
+        (WHEEL_RADIUS, 0.03, 0.0),
+    ),
 )
 
 # Frames without mass: (name, parent link, xyz [m], rpy [rad]).
 # The camera frame is an optical frame: z along the view, x right, y down in the image.
 CAMERA_PITCH = 0.55  # [rad] downward tilt of the camera's view below the trunk's x axis
-EXTRA_FRAMES: tuple[tuple[str, str, tuple[float, float, float], tuple[float, float, float]], ...] = (
+Vector3 = tuple[float, float, float]
+EXTRA_FRAMES: tuple[tuple[str, str, Vector3, Vector3], ...] = (
     (WHEEL_CONTACT_FRAME, "arm_fork", (0.12 + WHEEL_RADIUS, 0.0, 0.0), (0.0, 0.0, 0.0)),
-    (CAMERA_FRAME, "trunk", (0.16, 0.0, 0.075),
-     (-math.pi / 2 - CAMERA_PITCH, 0.0, -math.pi / 2)),
+    (CAMERA_FRAME, "trunk", (0.16, 0.0, 0.075), (-math.pi / 2 - CAMERA_PITCH, 0.0, -math.pi / 2)),
 )
 
 
@@ -172,8 +238,16 @@ def _add_fixed(robot: ET.Element, name: str, parent: str, xyz, rpy, mass: float 
         ET.SubElement(inertial, "origin", xyz="0 0 0.01", rpy="0 0 0")
         ET.SubElement(inertial, "mass", value=repr(mass))
         i = _box_inertia(mass, (0.06, 0.06, 0.02))
-        ET.SubElement(inertial, "inertia", ixx=repr(i[0]), ixy="0", ixz="0", iyy=repr(i[1]),
-                      iyz="0", izz=repr(i[2]))
+        ET.SubElement(
+            inertial,
+            "inertia",
+            ixx=repr(i[0]),
+            ixy="0",
+            ixz="0",
+            iyy=repr(i[1]),
+            iyz="0",
+            izz=repr(i[2]),
+        )
 
 
 @cache
@@ -199,8 +273,14 @@ def robot_urdf() -> str:
         ET.SubElement(joint, "child", link=arm.child)
         ET.SubElement(joint, "axis", xyz=_fmt(arm.axis))
         ET.SubElement(joint, "dynamics", damping="0", friction="0")
-        ET.SubElement(joint, "limit", effort=repr(arm.effort), lower=repr(arm.lower),
-                      upper=repr(arm.upper), velocity=repr(arm.velocity))
+        ET.SubElement(
+            joint,
+            "limit",
+            effort=repr(arm.effort),
+            lower=repr(arm.lower),
+            upper=repr(arm.upper),
+            velocity=repr(arm.velocity),
+        )
         _add_link(robot, arm)
     for name, parent, xyz, rpy in EXTRA_FRAMES:
         _add_fixed(robot, name, parent, xyz, rpy)
@@ -210,8 +290,11 @@ def robot_urdf() -> str:
 
 def armature_by_joint() -> dict[str, float]:
     """Reflected rotor inertia [kg m^2 or kg] of every non-fixed joint, by name."""
-    result = {f"{leg}_{part}_joint": LEG_ARMATURE for leg in LEG_NAMES
-              for part in ("hip", "thigh", "calf")}
+    result = {
+        f"{leg}_{part}_joint": LEG_ARMATURE
+        for leg in LEG_NAMES
+        for part in ("hip", "thigh", "calf")
+    }
     result.update({arm.name: arm.armature for arm in ARM_JOINTS})
     return result
 

@@ -166,13 +166,17 @@ class RobotModel:
 
     def standing_joints(self) -> np.ndarray:
         """Joint positions (nj,) of the nominal stance with the arm folded."""
-        values = {f"{leg}_{part}_joint": angle for leg in rd.LEG_NAMES
-                  for part, angle in STAND_LEG.items()}
+        values = {
+            f"{leg}_{part}_joint": angle
+            for leg in rd.LEG_NAMES
+            for part, angle in STAND_LEG.items()
+        }
         values.update(ARM_FOLDED)
         return self.joint_vector(values)
 
-    def standing_configuration(self, x: float = 0.0, y: float = 0.0, yaw: float = 0.0,
-                               ground_height: float = 0.0) -> np.ndarray:
+    def standing_configuration(
+        self, x: float = 0.0, y: float = 0.0, yaw: float = 0.0, ground_height: float = 0.0
+    ) -> np.ndarray:
         """Configuration q (nq,) standing on a plate at ``ground_height`` [m].
 
         The base height is set so that the lowest foot sphere just touches the plate.

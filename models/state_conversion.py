@@ -31,8 +31,13 @@ class StateConversion:
     qvel_offset: int = 0
 
     @classmethod
-    def from_names(cls, robot: RobotModel, mujoco_joint_names: list[str],
-                   qpos_offset: int = 0, qvel_offset: int = 0) -> StateConversion:
+    def from_names(
+        cls,
+        robot: RobotModel,
+        mujoco_joint_names: list[str],
+        qpos_offset: int = 0,
+        qvel_offset: int = 0,
+    ) -> StateConversion:
         """Build the maps from MuJoCo's joint names (root excluded)."""
         position = {name: k for k, name in enumerate(mujoco_joint_names)}
         missing = [n for n in robot.joint_names if n not in position]
@@ -41,13 +46,15 @@ class StateConversion:
         return cls(np.array([position[n] for n in robot.joint_names]), qpos_offset, qvel_offset)
 
     @classmethod
-    def from_mujoco(cls, robot: RobotModel, model: mujoco.MjModel,
-                    root_joint: str = "root") -> StateConversion:
+    def from_mujoco(
+        cls, robot: RobotModel, model: mujoco.MjModel, root_joint: str = "root"
+    ) -> StateConversion:
         """Build the maps for a compiled MuJoCo model whose robot has free joint ``root_joint``."""
         root = model.joint(root_joint).id
         names = [model.joint(j).name for j in range(root + 1, root + 1 + len(robot.joint_names))]
-        conversion = cls.from_names(robot, names, int(model.jnt_qposadr[root]),
-                                    int(model.jnt_dofadr[root]))
+        conversion = cls.from_names(
+            robot, names, int(model.jnt_qposadr[root]), int(model.jnt_dofadr[root])
+        )
         return conversion
 
     def q_to_qpos(self, q: np.ndarray) -> np.ndarray:
@@ -94,8 +101,10 @@ class StateConversion:
 
 def _rotation_from_xyzw(quat: np.ndarray) -> np.ndarray:
     x, y, z, w = quat / np.linalg.norm(quat)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )

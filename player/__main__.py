@@ -32,8 +32,10 @@ def _stand_demo(column_file: str, seconds: float) -> int:
     x, y, z, w = state.q[3:7]
     roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
     pitch = math.asin(float(np.clip(2 * (w * y - z * x), -1.0, 1.0)))
-    print(f"stood {seconds:.1f} s simulated in {wall:.2f} s wall: height drift "
-          f"{1000 * (state.q[2] - z0):+.1f} mm, roll {roll:+.4f} rad, pitch {pitch:+.4f} rad")
+    print(
+        f"stood {seconds:.1f} s simulated in {wall:.2f} s wall: height drift "
+        f"{1000 * (state.q[2] - z0):+.1f} mm, roll {roll:+.4f} rad, pitch {pitch:+.4f} rad"
+    )
     return 0
 
 
@@ -44,9 +46,12 @@ def main(argv: list[str] | None = None) -> int:
     mission.add_argument("--column", default=str(DEFAULT_COLUMN_FILE), help="column TOML file")
     mission.add_argument("--seconds", type=float, default=5.0, help="simulated time [s]")
     args = parser.parse_args(argv)
-    print("PLACEHOLDER: the mission state machine has not landed yet; this runs the standing "
-          "demo: the robot stands on the top tray in MuJoCo under the joint PD stand "
-          "controller.", flush=True)
+    print(
+        "PLACEHOLDER: the mission state machine has not landed yet; this runs the standing "
+        "demo: the robot stands on the top tray in MuJoCo under the joint PD stand "
+        "controller.",
+        flush=True,
+    )
     return _stand_demo(args.column, args.seconds)
 
 

@@ -33,8 +33,12 @@ class MujocoBackend(Backend):
         config: backend settings.
     """
 
-    def __init__(self, column: ColumnGeometry, robot: RobotModel,
-                 config: MujocoBackendConfig = MujocoBackendConfig()) -> None:
+    def __init__(
+        self,
+        column: ColumnGeometry,
+        robot: RobotModel,
+        config: MujocoBackendConfig = MujocoBackendConfig(),
+    ) -> None:
         self.column = column
         self.robot = robot
         self.config = config
@@ -43,9 +47,11 @@ class MujocoBackend(Backend):
         self.dt = self.model.opt.timestep * config.substeps
         self.conversion = StateConversion.from_mujoco(robot, self.model, ROOT_JOINT)
         self.actuator_ids = np.array(
-            [self.model.actuator(n.removesuffix("_joint")).id for n in robot.actuated_joint_names])
-        self._dof = np.array([self.model.jnt_dofadr[self.model.joint(n).id]
-                              for n in robot.actuated_joint_names])
+            [self.model.actuator(n.removesuffix("_joint")).id for n in robot.actuated_joint_names]
+        )
+        self._dof = np.array(
+            [self.model.jnt_dofadr[self.model.joint(n).id] for n in robot.actuated_joint_names]
+        )
         self._started = False
 
     def reset(self) -> RobotState:
@@ -65,8 +71,10 @@ class MujocoBackend(Backend):
         if not self._started:
             raise BackendError("MujocoBackend.step called before reset")
         if tau.shape != self.actuator_ids.shape or not np.all(np.isfinite(tau)):
-            raise BackendError(f"motor command must be {self.actuator_ids.shape[0]} finite "
-                               f"torques, got shape {tau.shape} with values {tau}")
+            raise BackendError(
+                f"motor command must be {self.actuator_ids.shape[0]} finite "
+                f"torques, got shape {tau.shape} with values {tau}"
+            )
         self.data.ctrl[self.actuator_ids] = tau
         for _ in range(self.config.substeps):
             mujoco.mj_step(self.model, self.data)

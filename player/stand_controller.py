@@ -29,8 +29,9 @@ class StandGains:
     kd_linear: float = 50.0  # [N s / m]
 
 
-def static_gravity_torques(robot: RobotModel, q: np.ndarray,
-                           feet: tuple[str, ...] | None = None) -> np.ndarray:
+def static_gravity_torques(
+    robot: RobotModel, q: np.ndarray, feet: tuple[str, ...] | None = None
+) -> np.ndarray:
     """Motor torques (n_act,) [N m or N] that hold configuration q still on point feet.
 
     Args:
@@ -43,11 +44,14 @@ def static_gravity_torques(robot: RobotModel, q: np.ndarray,
     gravity = pin.computeGeneralizedGravity(robot.model, data, q)
     pin.computeJointJacobians(robot.model, data, q)
     pin.updateFramePlacements(robot.model, data)
-    J = np.vstack([
-        pin.getFrameJacobian(robot.model, data, robot.frame_id(f),
-                             pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
-        for f in feet
-    ])
+    J = np.vstack(
+        [
+            pin.getFrameJacobian(
+                robot.model, data, robot.frame_id(f), pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+            )[:3]
+            for f in feet
+        ]
+    )
     forces = np.linalg.lstsq(J[:, :6].T, gravity[:6], rcond=None)[0]
     return (gravity - J.T @ forces)[robot.actuated_v_indices]
 
@@ -68,8 +72,14 @@ class StandController:
 
     def __post_init__(self) -> None:
         self.tau_ff = static_gravity_torques(self.robot, self.q_ref)
-        linear = np.array([self.robot.model.joints[self.robot.model.getJointId(n)].shortname()
-                           .startswith("JointModelP") for n in self.robot.actuated_joint_names])
+        linear = np.array(
+            [
+                self.robot.model.joints[self.robot.model.getJointId(n)]
+                .shortname()
+                .startswith("JointModelP")
+                for n in self.robot.actuated_joint_names
+            ]
+        )
         self.kp = np.where(linear, self.gains.kp_linear, self.gains.kp)
         self.kd = np.where(linear, self.gains.kd_linear, self.gains.kd)
         self.joints_ref = self.q_ref[7:][self.robot.actuated_v_indices - 6]

@@ -53,14 +53,21 @@ class McapLogger:
     def _channel(self, topic: str, fields: dict[str, Any]) -> int:
         channel = self._channels.get(topic)
         if channel is None:
-            schema = {"type": "object", "properties": {
-                key: _NUMBER_ARRAY if isinstance(value, list | np.ndarray) else {
-                    "type": "string" if isinstance(value, str) else "number"}
-                for key, value in fields.items()}}
+            schema = {
+                "type": "object",
+                "properties": {
+                    key: _NUMBER_ARRAY
+                    if isinstance(value, list | np.ndarray)
+                    else {"type": "string" if isinstance(value, str) else "number"}
+                    for key, value in fields.items()
+                },
+            }
             schema_id = self._writer.register_schema(
-                name=topic.strip("/"), encoding="jsonschema", data=json.dumps(schema).encode())
+                name=topic.strip("/"), encoding="jsonschema", data=json.dumps(schema).encode()
+            )
             channel = self._writer.register_channel(
-                topic=topic, message_encoding="json", schema_id=schema_id)
+                topic=topic, message_encoding="json", schema_id=schema_id
+            )
             self._channels[topic] = channel
         return channel
 
@@ -74,8 +81,13 @@ class McapLogger:
         channel = self._channel(topic, message)
         stamp = int(round(time * 1e9))
         self._sequence += 1
-        self._writer.add_message(channel, log_time=stamp, publish_time=stamp,
-                                 data=json.dumps(message).encode(), sequence=self._sequence)
+        self._writer.add_message(
+            channel,
+            log_time=stamp,
+            publish_time=stamp,
+            data=json.dumps(message).encode(),
+            sequence=self._sequence,
+        )
 
     def log_sample(self, topic: str, time: float, **fields: Any) -> None:
         """Like :meth:`log`, but at most ``config.state_rate`` records per second per topic."""

@@ -74,16 +74,22 @@ def with_tray_line(replace_from: str, replace_to: str, tmp_path):
 @pytest.mark.parametrize(
     ("old", "new", "field"),
     [
-        ('manway_center = ["10 in", "0 in"]', 'manway_center = ["30 in", "0 in"]',
-         "trays[0].manway_center"),
+        (
+            'manway_center = ["10 in", "0 in"]',
+            'manway_center = ["30 in", "0 in"]',
+            "trays[0].manway_center",
+        ),
         ('manway_length = "27.5 in"', 'manway_length = "-27.5 in"', "trays[0].manway_length"),
         ('manway_width = "15 in"', "manway_width = 0", "trays[0].manway_width"),
         ('tray_radius = "35 in"', 'tray_radius = "35 in"\ntray_colour = "blue"', "tray_colour"),
         ('manway_yaw = "90 deg"', 'manway_yaw = "90 deg"\nmanhole = 1', "trays[0].manhole"),
         ("friction = 0.4", "friction = -0.4", "friction"),
         ("n_trays = 3", "n_trays = 4", "n_trays"),
-        ('robot_start = ["-16 in", "0 in", "0 deg"]', 'robot_start = ["10 in", "0 in", "0 deg"]',
-         "robot_start"),
+        (
+            'robot_start = ["-16 in", "0 in", "0 deg"]',
+            'robot_start = ["10 in", "0 in", "0 deg"]',
+            "robot_start",
+        ),
         ('tray_spacing = "22 in"', 'tray_spacing = "22 parsecs"', "tray_spacing"),
     ],
 )

@@ -55,8 +55,11 @@ def test_plate_top_is_at_tray_height(tray):
     manway = column.trays[tray].manway
     # A point on solid plate just beyond the manway's long side.
     direction = np.array([-np.sin(manway.yaw), np.cos(manway.yaw)])
-    xy = np.asarray(column.center) + np.asarray(manway.center_in_tray) + direction * (
-        manway.width / 2 + 0.1)
+    xy = (
+        np.asarray(column.center)
+        + np.asarray(manway.center_in_tray)
+        + direction * (manway.width / 2 + 0.1)
+    )
     geomid = np.zeros(1, dtype=np.int32)
     start = np.array([xy[0], xy[1], column.trays[tray].height + 0.005])
     distance = mujoco.mj_ray(model, data, start, np.array([0, 0, -1.0]), None, 1, -1, geomid)
