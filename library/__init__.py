@@ -1,0 +1,67 @@
+"""The trajectory library: versioned files of optimised motions, validated on load.
+
+Import direction: ``models`` <- ``library`` <- {``trajopt``, ``player``}; this package
+imports only numpy, the standard library and ``models``.
+
+Typical use (player)::
+
+    trajectory = library.load("down", robot_hash=robot.content_hash, column=column)
+    sampler = library.TrajectorySampler(library.trajectory_in_world(trajectory, column, 0))
+    q_d, v_d, tau_ff = sampler.buffers()
+    sampler.sample(t, q_d, v_d, tau_ff)  # every tick, no allocation
+"""
+
+from library.exceptions import (
+    ColumnMismatchError,
+    CorruptFileError,
+    FrameError,
+    InvalidTrajectoryError,
+    LibraryError,
+    RobotMismatchError,
+    SchemaVersionError,
+    TrajectoryNotFoundError,
+)
+from library.file_format import FORMAT_ID, load, save
+from library.frames import trajectory_in_world, transform_trajectory
+from library.index import DATA_DIR, available
+from library.metadata import (
+    SCHEMA_VERSION,
+    TRAJECTORY_KINDS,
+    SolverReport,
+    TrajectoryMetadata,
+    TransitionGeometry,
+    code_version,
+)
+from library.sampler import TrajectorySampler
+from library.trajectory import CONTACT_NAMES, ContactPhase, ContactSchedule, Trajectory
+from library.validation import validate_trajectory
+
+__all__ = [
+    "CONTACT_NAMES",
+    "DATA_DIR",
+    "FORMAT_ID",
+    "SCHEMA_VERSION",
+    "TRAJECTORY_KINDS",
+    "ColumnMismatchError",
+    "ContactPhase",
+    "ContactSchedule",
+    "CorruptFileError",
+    "FrameError",
+    "InvalidTrajectoryError",
+    "LibraryError",
+    "RobotMismatchError",
+    "SchemaVersionError",
+    "SolverReport",
+    "Trajectory",
+    "TrajectoryMetadata",
+    "TrajectoryNotFoundError",
+    "TrajectorySampler",
+    "TransitionGeometry",
+    "available",
+    "code_version",
+    "load",
+    "save",
+    "trajectory_in_world",
+    "transform_trajectory",
+    "validate_trajectory",
+]

@@ -1,0 +1,301 @@
+"""Round trip and every refusal of the trajectory file format."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import zipfile
+
+import numpy as np
+import pytest
+
+import library
+from library import (
+    ColumnMismatchError,
+    CorruptFileError,
+    InvalidTrajectoryError,
+    LibraryError,
+    RobotMismatchError,
+    SchemaVersionError,
+)
+from library.file_format import write_unvalidated
+from models import Manway
+
+from .conftest import synthetic_trajectory
+
+ARRAYS = ("t", "q", "v", "tau", "contact_forces")
+
+
+def assert_identical(a: library.Trajectory, b: library.Trajectory) -> None:
+    for key in ARRAYS:
+        x, y = getattr(a, key), getattr(b, key)
+        assert x.dtype == y.dtype and x.shape == y.shape
+        assert x.tobytes() == y.tobytes(), key  # bit-exact
+    assert a.metadata == b.metadata
+    assert a.schedule == b.schedule
+    assert a.frame == b.frame
+
+
+def test_round_trip_is_bit_exact(tmp_path, trajectory, robot, column):
+    path = library.save(trajectory, tmp_path)
+    assert path == tmp_path / "down.npz"
+    loaded = library.load(path, robot_hash=robot.content_hash, column=column)
+    assert_identical(trajectory, loaded)
+    assert loaded.metadata.solver.objective == 1.0 / 3.0
+    assert loaded.metadata.geometry == library.TransitionGeometry.from_column(column)
+    assert loaded.metadata.schema_version == library.SCHEMA_VERSION
+    assert loaded.metadata.code_version.startswith(library.code_version().split("+")[0])
+    assert not loaded.q.flags.writeable
+
+
+def test_defaults_check_against_the_current_robot_and_default_column(tmp_path, trajectory):
+    loaded = library.load(library.save(trajectory, tmp_path))
+    assert_identical(trajectory, loaded)
+
+
+def test_load_by_name_from_a_directory(tmp_path, trajectory, robot, column):
+    library.save(trajectory, tmp_path)
+    up = synthetic_trajectory(robot, column, name="up")
+    library.save(
+        dataclasses.replace(up, metadata=dataclasses.replace(up.metadata, kind="transition_up")),
+        tmp_path / "up.npz",
+    )
+    assert library.available(tmp_path) == ("down", "up")
+    assert library.load("up", directory=tmp_path).metadata.kind == "transition_up"
+    with pytest.raises(library.TrajectoryNotFoundError, match=r"'left'.*available: down, up"):
+        library.load("left", directory=tmp_path)
+
+
+def test_committed_library_lists_only_trajectory_files():
+    assert all(name.isidentifier() or "-" in name for name in library.available())
+    assert "README" not in library.available()
+
+
+def save_raw(tmp_path, trajectory, **changes):
+    """Write a trajectory with ``changes`` to its arrays/metadata, bypassing save's checks."""
+    bad = dataclasses.replace(trajectory, **changes)
+    path = tmp_path / f"{trajectory.name}.npz"
+    write_unvalidated(bad, path)
+    return path
+
+
+def test_nan_in_q_is_named(tmp_path, trajectory):
+    q = trajectory.q.copy()
+    q[5, 9] = np.nan
+    path = save_raw(tmp_path, trajectory, q=q)
+    with pytest.raises(
+        InvalidTrajectoryError, match=r"down\.npz: q: non-finite value nan at index \(5, 9\)"
+    ):
+        library.load(path)
+
+
+def test_inf_in_tau_is_named(tmp_path, trajectory):
+    tau = trajectory.tau.copy()
+    tau[0, 0] = -np.inf
+    with pytest.raises(InvalidTrajectoryError, match=r"down\.npz: tau: non-finite"):
+        library.load(save_raw(tmp_path, trajectory, tau=tau))
+
+
+@pytest.mark.parametrize(
+    ("key", "shape"),
+    [
+        ("q", lambda a: a[:-1]),
+        ("v", lambda a: a[:, :-1]),
+        ("tau", lambda a: a[:-2]),
+        ("contact_forces", lambda a: a[:, :4]),
+    ],
+)
+def test_inconsistent_shapes_are_named(tmp_path, trajectory, key, shape):
+    bad = np.ascontiguousarray(shape(getattr(trajectory, key)))
+    path = save_raw(tmp_path, trajectory, **{key: bad})
+    with pytest.raises(InvalidTrajectoryError, match=rf"down\.npz: {key}: "):
+        library.load(path)
+
+
+def test_robot_dimensions_from_the_urdf_match_pinocchio(robot):
+    from library.robot_dimensions import current_robot_dimensions
+
+    current_hash, dims = current_robot_dimensions()
+    assert current_hash == robot.content_hash
+    assert dims == (robot.nq, robot.nv, len(robot.actuated_joint_names))
+
+
+def test_non_increasing_time_grid_is_named(tmp_path, trajectory):
+    t = trajectory.t.copy()
+    t[7] = t[6]
+    with pytest.raises(
+        InvalidTrajectoryError, match=r"down\.npz: t: .*not strictly increasing at knot 7"
+    ):
+        library.load(save_raw(tmp_path, trajectory, t=t))
+
+
+def test_wrong_hash_is_refused(tmp_path, trajectory, robot):
+    meta = dataclasses.replace(trajectory.metadata, robot_hash="0" * 64)
+    path = save_raw(tmp_path, trajectory, metadata=meta)
+    with pytest.raises(RobotMismatchError, match=r"down\.npz: made for robot description 0000"):
+        library.load(path, robot_hash=robot.content_hash)
+
+
+def test_loading_for_another_robot_is_refused(tmp_path, trajectory):
+    path = library.save(trajectory, tmp_path)
+    with pytest.raises(RobotMismatchError, match=r"down\.npz: .*this robot is ffff"):
+        library.load(path, robot_hash="f" * 64)
+
+
+@pytest.mark.parametrize("version", [None, 0, 2, "1", True])
+def test_wrong_or_missing_schema_version_is_refused(tmp_path, trajectory, version):
+    path = library.save(trajectory, tmp_path)
+    rewrite_metadata(
+        path,
+        lambda doc: (
+            doc.pop("schema_version") if version is None else doc.update(schema_version=version)
+        ),
+    )
+    expected = "no schema version" if version is None else f"schema version {version!r}"
+    with pytest.raises(SchemaVersionError, match=rf"down\.npz: {expected}"):
+        library.load(path)
+
+
+def rewrite_metadata(path, edit) -> None:
+    """Edit the JSON document of a file in place (a consistent zip, not a corrupt one)."""
+    with np.load(path) as archive:
+        members = {k: archive[k] for k in archive.files}
+    document = json.loads(members["metadata"].tobytes())
+    edit(document)
+    members["metadata"] = np.frombuffer(json.dumps(document).encode(), dtype=np.uint8)
+    np.savez_compressed(path, **members)
+
+
+def test_column_mismatch_names_the_field(tmp_path, trajectory, column):
+    path = library.save(trajectory, tmp_path)
+    taller = dataclasses.replace(column, tray_spacing=0.60, source="tall.toml")
+    with pytest.raises(
+        ColumnMismatchError,
+        match=r"down\.npz: .*tall\.toml: tray_spacing: trajectory made for "
+        r"0\.5588 m, column has 0\.6 m",
+    ):
+        library.load(path, column=taller)
+
+
+def test_manway_size_mismatch_names_both_fields(tmp_path, trajectory, column):
+    path = library.save(trajectory, tmp_path)
+    trays = tuple(
+        dataclasses.replace(tray, manway=dataclasses.replace(tray.manway, length=0.8, width=0.5))
+        for tray in column.trays
+    )
+    with pytest.raises(ColumnMismatchError, match=r"manway_length: .*; manway_width: "):
+        library.load(path, column=dataclasses.replace(column, trays=trays))
+    thicker = dataclasses.replace(column, plate_thickness=0.01)
+    with pytest.raises(ColumnMismatchError, match=r"plate_thickness: trajectory made for"):
+        library.load(path, column=thicker)
+
+
+def test_column_differing_in_radius_and_manway_placement_loads(tmp_path, trajectory, column):
+    path = library.save(trajectory, tmp_path)
+    trays = tuple(
+        dataclasses.replace(
+            tray,
+            manway=Manway(
+                center_in_tray=(0.05 * (-1) ** tray.index, 0.1),
+                yaw=0.3 * tray.index,
+                length=tray.manway.length,
+                width=tray.manway.width,
+            ),
+        )
+        for tray in column.trays
+    )
+    other = dataclasses.replace(column, trays=trays, tray_radius=1.2, center=(2.0, -1.0))
+    assert other != column
+    assert_identical(trajectory, library.load(path, column=other))
+
+
+def test_truncated_file_is_corrupt(tmp_path, trajectory):
+    path = library.save(trajectory, tmp_path)
+    data = path.read_bytes()
+    for length in (0, 10, len(data) // 2, len(data) - 1):
+        path.write_bytes(data[:length])
+        with pytest.raises(CorruptFileError, match=r"down\.npz: corrupt or truncated file"):
+            library.load(path)
+
+
+def test_flipped_bytes_in_the_payload_are_corrupt(tmp_path, trajectory):
+    path = library.save(trajectory, tmp_path)
+    data = bytearray(path.read_bytes())
+    data[len(data) // 3] ^= 0xFF
+    data[len(data) // 3 + 1] ^= 0x55
+    path.write_bytes(bytes(data))
+    with pytest.raises(CorruptFileError, match=r"down\.npz: corrupt or truncated file"):
+        library.load(path)
+
+
+def test_no_single_byte_flip_goes_unnoticed(tmp_path, trajectory):
+    """Every flip either raises a LibraryError or leaves the loaded data unchanged."""
+    path = library.save(trajectory, tmp_path)
+    original = path.read_bytes()
+    rng = np.random.default_rng(0)
+    silent = 0
+    for position in rng.choice(len(original), size=150, replace=False):
+        data = bytearray(original)
+        data[position] ^= 1 << int(rng.integers(8))
+        path.write_bytes(bytes(data))
+        try:
+            loaded = library.load(path)
+        except LibraryError:
+            continue
+        assert_identical(trajectory, loaded)  # e.g. a flipped zip timestamp: harmless
+        silent += 1
+    print(f"{silent} of 150 flips left the data intact")
+    assert silent < 15
+
+
+def test_array_changed_behind_the_checksum_is_corrupt(tmp_path, trajectory):
+    path = library.save(trajectory, tmp_path)
+    with np.load(path) as archive:
+        members = {k: archive[k] for k in archive.files}
+    members["v"] = members["v"] + 1e-12  # a consistent zip whose contents were edited
+    np.savez_compressed(path, **members)
+    with pytest.raises(CorruptFileError, match=r"down\.npz: array 'v' fails its checksum"):
+        library.load(path)
+
+
+def test_not_a_trajectory_file(tmp_path):
+    path = tmp_path / "down.npz"
+    np.savez(path, t=np.zeros(3))
+    with pytest.raises(CorruptFileError, match=r"down\.npz: no 'metadata' entry"):
+        library.load(path)
+    with zipfile.ZipFile(path, "w") as archive:
+        archive.writestr("readme.txt", "hello")
+    with pytest.raises(CorruptFileError, match=r"down\.npz"):
+        library.load(path)
+
+
+def test_renamed_file_is_refused(tmp_path, trajectory):
+    path = library.save(trajectory, tmp_path)
+    renamed = path.rename(tmp_path / "up.npz")
+    with pytest.raises(InvalidTrajectoryError, match=r"up\.npz: holds trajectory 'down'"):
+        library.load(renamed)
+
+
+def test_save_refuses_bad_trajectories_and_names(tmp_path, trajectory):
+    q = trajectory.q.copy()
+    q[0, 3:7] *= 2.0
+    with pytest.raises(InvalidTrajectoryError, match=r"q: base quaternion at knot 0 has norm"):
+        library.save(dataclasses.replace(trajectory, q=q), tmp_path)
+    with pytest.raises(InvalidTrajectoryError, match=r"must be saved as down\.npz"):
+        library.save(trajectory, tmp_path / "other.npz")
+    bad_kind = dataclasses.replace(trajectory.metadata, kind="somersault")
+    with pytest.raises(InvalidTrajectoryError, match=r"kind 'somersault'"):
+        library.save(dataclasses.replace(trajectory, metadata=bad_kind), tmp_path)
+    assert list(tmp_path.iterdir()) == []  # nothing half-written
+
+
+def test_schedule_must_cover_the_grid(tmp_path, trajectory):
+    phases = trajectory.schedule.phases
+    gap = library.ContactSchedule(
+        phases=(phases[0], dataclasses.replace(phases[1], start=phases[1].start + 0.01), phases[2])
+    )
+    with pytest.raises(InvalidTrajectoryError, match=r"schedule: phase 1: starts at"):
+        library.save(dataclasses.replace(trajectory, schedule=gap), tmp_path)
+    short = library.ContactSchedule(phases=phases[:2])
+    with pytest.raises(InvalidTrajectoryError, match=r"schedule: last phase ends at"):
+        library.load(save_raw(tmp_path, trajectory, schedule=short))
