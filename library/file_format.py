@@ -8,18 +8,16 @@ the rest; and it is a few lines to read from any language. HDF5 would add h5py a
 library for no gain at this size (a transition is ~100 kB); MCAP is a log format for
 streams of messages, not for one bundle of arrays.
 
-Members:
+Members (``N`` knots, ``P`` contact phases, ``nc = len(CONTACT_NAMES)``):
 
-============== ================ ===========================================================
-``metadata``   uint8 (bytes,)   UTF-8 JSON document, below
-``t``          float64 (N,)     time grid [s], strictly increasing
-``q``          float64 (N, nq)  configurations, pinocchio order, base pose in the manway frame
-``v``          float64 (N, nv)  velocities, base twist in the base frame
-``tau``        float64 (N, na)  actuator torques [N m or N]
-``contact_forces`` float64 (N, nc, 3) [N] on the robot, manway axes, ``contact_names`` order
-``phase_times``    float64 (P, 2) phase start and end [s]
-``phase_contacts`` bool (P, nc)   active contacts per phase, ``contact_names`` order
-============== ================ ===========================================================
+- ``metadata``: uint8 (bytes,), a UTF-8 JSON document, below.
+- ``t``: float64 (N,), time grid [s], strictly increasing.
+- ``q``: float64 (N, nq), configurations, pinocchio order; base pose in the manway frame.
+- ``v``: float64 (N, nv), velocities; base twist in the base frame.
+- ``tau``: float64 (N, n_act), actuator torques [N m or N].
+- ``contact_forces``: float64 (N, nc, 3), forces on the robot [N], manway-frame axes.
+- ``phase_times``: float64 (P, 2), start and end of each contact phase [s].
+- ``phase_contacts``: bool (P, nc), which contacts are active in each phase.
 
 The JSON document holds ``format`` (:data:`FORMAT_ID`), ``schema_version``, the
 :class:`~library.metadata.TrajectoryMetadata` fields (``geometry`` and ``solver`` as
@@ -126,7 +124,7 @@ def write_unvalidated(trajectory: Trajectory, path: Path) -> None:
         frame=trajectory.frame,
         arrays={k: _describe(a) for k, a in arrays.items()},
     )
-    encoded = json.dumps(document, indent=1, allow_nan=True).encode("utf-8")
+    encoded = json.dumps(document, indent=1, default=_numpy_scalar).encode("utf-8")
     members = {_METADATA: np.frombuffer(encoded, dtype=np.uint8), **arrays}
     temporary = path.with_name(f".{path.name}.tmp")
     try:
@@ -183,6 +181,13 @@ def load(
             f"must be named {trajectory.name}{FILE_SUFFIX}"
         )
     return trajectory
+
+
+def _numpy_scalar(value: object) -> object:
+    """JSON fallback: numpy scalars (``np.int64`` iterations, say) as Python numbers."""
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"metadata value {value!r} of type {type(value).__name__} is not JSON")
 
 
 def _describe(array: np.ndarray) -> dict[str, Any]:

@@ -19,7 +19,8 @@ import dataclasses
 
 import numpy as np
 
-from library.exceptions import FrameError
+from library.exceptions import ColumnMismatchError, FrameError
+from library.metadata import TransitionGeometry
 from library.trajectory import MANWAY_FRAME, Trajectory
 from models import ColumnGeometry
 
@@ -40,10 +41,29 @@ def trajectory_in_world(
 
     Returns:
         A new trajectory with ``frame == "world:tray<i>"`` (which :func:`library.save` refuses).
+
+    Raises:
+        ColumnMismatchError: that tray's manway (or the column's spacing or plate
+            thickness) differs from the geometry the trajectory was made for; ``load``
+            checks only tray 0's manway (``ColumnGeometry.transition_geometry``).
+        FrameError: bad tray index, or the trajectory is not in the manway frame.
     """
     if not 0 <= tray_index < column.n_trays:
         raise FrameError(
             f"{trajectory.name}: tray index {tray_index} outside 0..{column.n_trays - 1}"
+        )
+    manway = column.trays[tray_index].manway
+    here = TransitionGeometry(
+        tray_spacing=column.tray_spacing,
+        plate_thickness=column.plate_thickness,
+        manway_length=manway.length,
+        manway_width=manway.width,
+    )
+    differences = trajectory.metadata.geometry.differences(here)
+    if differences:
+        raise ColumnMismatchError(
+            f"{trajectory.name}: cannot play through the manway of tray {tray_index} of "
+            f"{column.source}: " + "; ".join(differences)
         )
     return transform_trajectory(
         trajectory, column.transform_manway_to_world(tray_index), f"world:tray{tray_index}"

@@ -7,6 +7,7 @@ starts with ``source`` (the file) and names the array or field at fault.
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 
 import numpy as np
 
@@ -94,7 +95,9 @@ def validate_trajectory(trajectory: Trajectory, source: str) -> None:
     _validate_schedule(trajectory, fail)
 
 
-def _validate_schedule(trajectory: Trajectory, fail) -> None:
+def _validate_schedule(
+    trajectory: Trajectory, fail: Callable[[str], InvalidTrajectoryError]
+) -> None:
     phases = trajectory.schedule.phases
     if not phases:
         raise fail("schedule: no contact phase")

@@ -66,9 +66,26 @@ def test_load_by_name_from_a_directory(tmp_path, trajectory, robot, column):
         library.load("left", directory=tmp_path)
 
 
-def test_committed_library_lists_only_trajectory_files():
-    assert all(name.isidentifier() or "-" in name for name in library.available())
-    assert "README" not in library.available()
+@pytest.mark.parametrize("name", library.available())
+def test_every_committed_trajectory_loads_for_the_default_column(name):
+    """Skipped (empty parameter set) until trajopt commits the library files."""
+    trajectory = library.load(name)
+    assert trajectory.name == name
+    assert trajectory.metadata.kind in library.TRAJECTORY_KINDS
+
+
+def test_names_paths_and_strays(tmp_path, trajectory):
+    library.save(trajectory, tmp_path)
+    (tmp_path / "README.md").write_text("not a trajectory")
+    assert library.available(tmp_path) == ("down",)
+    assert library.available(tmp_path / "missing") == ()
+    assert library.load(str(tmp_path / "down.npz")).name == "down"
+    with pytest.raises(library.TrajectoryNotFoundError, match=r"nowhere\.npz: no such"):
+        library.load(tmp_path / "nowhere.npz")
+    with pytest.raises(library.TrajectoryNotFoundError, match=r"not a trajectory name"):
+        library.load("Down Stairs", directory=tmp_path)
+    with pytest.raises(library.TrajectoryNotFoundError, match=r"available: none"):
+        library.load("down", directory=tmp_path / "missing")
 
 
 def save_raw(tmp_path, trajectory, **changes):
@@ -299,3 +316,13 @@ def test_schedule_must_cover_the_grid(tmp_path, trajectory):
     short = library.ContactSchedule(phases=phases[:2])
     with pytest.raises(InvalidTrajectoryError, match=r"schedule: last phase ends at"):
         library.load(save_raw(tmp_path, trajectory, schedule=short))
+
+
+def test_numpy_scalars_in_the_solver_report_round_trip(tmp_path, trajectory):
+    solver = dataclasses.replace(
+        trajectory.metadata.solver, iterations=np.int64(17), solve_time=np.float64(0.25)
+    )
+    meta = dataclasses.replace(trajectory.metadata, solver=solver)
+    loaded = library.load(library.save(dataclasses.replace(trajectory, metadata=meta), tmp_path))
+    assert loaded.metadata.solver.iterations == 17
+    assert type(loaded.metadata.solver.iterations) is int

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pinocchio as pin
 import pytest
 
 import library
-from library import FrameError, trajectory_in_world, transform_trajectory
+from library import ColumnMismatchError, FrameError, trajectory_in_world, transform_trajectory
 from library.frames import quaternion_from_rotation, quaternion_multiply
 
 
@@ -93,3 +95,14 @@ def test_refusals(tmp_path, trajectory, column):
     mirrored = np.diag([-1.0, 1.0, 1.0, 1.0])
     with pytest.raises(FrameError, match=r"not a rigid motion"):
         transform_trajectory(trajectory, mirrored, "world")
+
+
+def test_a_tray_with_a_different_manway_is_refused_by_name(trajectory, column):
+    trays = list(column.trays)
+    trays[1] = dataclasses.replace(
+        trays[1], manway=dataclasses.replace(trays[1].manway, length=trays[1].manway.length + 0.1)
+    )
+    mixed = dataclasses.replace(column, trays=tuple(trays), source="mixed.toml")
+    trajectory_in_world(trajectory, mixed, 0)  # tray 0's manway is the one it was made for
+    with pytest.raises(ColumnMismatchError, match=r"down: .*tray 1 of mixed\.toml: manway_length"):
+        trajectory_in_world(trajectory, mixed, 1)
