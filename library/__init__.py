@@ -3,7 +3,17 @@
 Import direction: ``models`` <- ``library`` <- {``trajopt``, ``player``}; this package
 imports only numpy, the standard library and ``models``.
 
-Typical use (player)::
+Producing one (trajopt)::
+
+    metadata = library.TrajectoryMetadata.stamp(
+        name="down", kind="transition_down", robot_hash=robot.content_hash, column=column,
+        solver=library.SolverReport(status, iterations, objective, max_violation, solve_time),
+        notes="start: ..., end: ...")
+    schedule = library.ContactSchedule(phases=(
+        library.ContactPhase(0.0, 0.4, frozenset(library.CONTACT_NAMES[:4])), ...))
+    library.save(library.Trajectory(metadata, t, q, v, tau, contact_forces, schedule), out_dir)
+
+Playing one (player)::
 
     trajectory = library.load("down", robot_hash=robot.content_hash, column=column)
     sampler = library.TrajectorySampler(library.trajectory_in_world(trajectory, column, 0))

@@ -71,7 +71,8 @@ def save(trajectory: Trajectory, path: str | Path = DATA_DIR) -> Path:
     Args:
         trajectory: a manway-frame trajectory stamped with the current schema version.
         path: the file (its stem must be the trajectory's name, suffix ``.npz``) or a
-            directory to write ``<name>.npz`` into; defaults to the committed library.
+            directory (existing, or any path without a suffix; created if needed) to
+            write ``<name>.npz`` into; defaults to the committed library.
 
     Returns:
         The file written.
@@ -82,7 +83,7 @@ def save(trajectory: Trajectory, path: str | Path = DATA_DIR) -> Path:
         FrameError: the trajectory is not in the manway frame.
     """
     path = Path(path)
-    if path.is_dir():
+    if path.is_dir() or not path.suffix:
         path = path / f"{trajectory.name}{FILE_SUFFIX}"
     if path.name != f"{trajectory.name}{FILE_SUFFIX}":
         raise InvalidTrajectoryError(
@@ -101,6 +102,7 @@ def save(trajectory: Trajectory, path: str | Path = DATA_DIR) -> Path:
             f"{SCHEMA_VERSION}"
         )
     validate_trajectory(trajectory, str(path))
+    path.parent.mkdir(parents=True, exist_ok=True)
     write_unvalidated(trajectory, path)
     return path
 

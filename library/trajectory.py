@@ -78,6 +78,9 @@ class ContactSchedule:
 class Trajectory:
     """One optimised motion: knots of q, v, tau and contact forces on a time grid.
 
+    Arrays are compared field by field (there is no ``==``); those of a loaded trajectory
+    are read-only.
+
     Attributes:
         metadata: name, kind, provenance, solver report, robot hash and column geometry.
         t: time grid (N,) [s], strictly increasing.

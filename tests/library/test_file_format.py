@@ -326,3 +326,9 @@ def test_numpy_scalars_in_the_solver_report_round_trip(tmp_path, trajectory):
     loaded = library.load(library.save(dataclasses.replace(trajectory, metadata=meta), tmp_path))
     assert loaded.metadata.solver.iterations == 17
     assert type(loaded.metadata.solver.iterations) is int
+
+
+def test_save_creates_a_missing_output_directory(tmp_path, trajectory):
+    path = library.save(trajectory, tmp_path / "out" / "lib")
+    assert path == tmp_path / "out" / "lib" / "down.npz"
+    assert library.available(tmp_path / "out" / "lib") == ("down",)
