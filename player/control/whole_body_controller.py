@@ -1,0 +1,161 @@
+"""``WholeBodyController``: IK -> inverse-dynamics QP -> Euler integration -> joint impedance.
+
+Per tick, for the measured state (q, v) and a :class:`WholeBodyReference`:
+
+1. :class:`InverseKinematics` gives q^d, v^d, a^d;
+2. desired accelerations, the floating base handled by pinocchio's ``difference``:
+   :math:`\\ddot q^d = a^d + K_p (q^d \\ominus q) + K_d (v^d - v)`;
+3. :class:`InverseDynamicsQP` (the paper's QP_FBC) gives
+   :math:`\\ddot q^\\star, \\tau^\\star, F^\\star`;
+4. :class:`JointIntegrator` integrates :math:`\\ddot q^\\star` to q^n, v^n;
+5. :math:`\\tau_{cmd} = \\mathrm{clip}(\\tau^\\star + K_p^{imp} (q^n - q) + K_d^{imp} (v^n - v),
+   \\pm \\tau_{max})` on the actuated joints.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from models.robot_model import RobotModel
+from player.control.contact_dynamics import ContactDynamics
+from player.control.inverse_dynamics_qp import (
+    InverseDynamicsConfig,
+    InverseDynamicsQP,
+    InverseDynamicsSolution,
+)
+from player.control.inverse_kinematics import InverseKinematics, InverseKinematicsConfig
+from player.control.joint_gains import JointGains
+from player.control.joint_integrator import JointIntegrator, JointIntegratorConfig
+from player.control.reference import WholeBodyReference
+from player.messages import RobotState
+
+PARTS = ("ik", "terms", "build", "solve", "impedance")  # names of ``timings`` entries
+
+
+@dataclass(frozen=True, slots=True)
+class TaskGains:
+    """Gains of the desired accelerations :math:`\\ddot q^d` (per unit mass: 1/s^2, 1/s)."""
+
+    kp_base_position: float = 100.0  # [1/s^2]
+    kd_base_position: float = 20.0  # [1/s]
+    kp_base_orientation: float = 100.0  # [1/s^2]
+    kd_base_orientation: float = 20.0  # [1/s]
+    kp_joint: float = 100.0  # [1/s^2] legs and arm
+    kd_joint: float = 20.0  # [1/s]
+
+
+@dataclass(frozen=True, slots=True)
+class WholeBodyControllerConfig:
+    """Settings of the whole-body controller and of its parts."""
+
+    task: TaskGains = TaskGains()
+    impedance: JointGains = JointGains(kp=20.0, kd=0.5, kp_linear=1000.0, kd_linear=20.0)
+    ik: InverseKinematicsConfig = InverseKinematicsConfig()
+    qp: InverseDynamicsConfig = InverseDynamicsConfig()
+    integrator: JointIntegratorConfig = JointIntegratorConfig()
+
+
+@dataclass
+class WholeBodyController:
+    """The locomotion controller of the paper (sec. III-C).
+
+    Args:
+        robot: the robot model.
+        friction: [-] foot-plate Coulomb coefficient (``ColumnGeometry.friction``).
+        dt: [s] control period (``Backend.dt``).
+        config: gains and settings.
+
+    Attributes:
+        timings: (5,) [s] duration of each part of the last tick, in ``PARTS`` order.
+        solution: the QP's optimum of the last tick.
+    """
+
+    robot: RobotModel
+    friction: float
+    dt: float
+    config: WholeBodyControllerConfig = field(default_factory=WholeBodyControllerConfig)
+
+    def __post_init__(self) -> None:
+        robot, cfg = self.robot, self.config
+        self.ik = InverseKinematics(robot, cfg.ik)
+        self.terms = ContactDynamics(robot)
+        self.qp = InverseDynamicsQP(robot, self.friction, cfg.qp)
+        self.integrator = JointIntegrator(len(robot.actuated_joint_names), self.dt, cfg.integrator)
+        self.act_v = np.asarray(robot.actuated_v_indices)
+        self.act_q = np.array([robot.joint_q_index(n) for n in robot.actuated_joint_names])
+        self.tau_max = robot.tau_max
+        self.kp_imp, self.kd_imp = cfg.impedance.vectors(robot)
+        task = cfg.task
+        self.kp_task = np.zeros(robot.nv)
+        self.kd_task = np.zeros(robot.nv)
+        self.kp_task[:3], self.kd_task[:3] = task.kp_base_position, task.kd_base_position
+        self.kp_task[3:6], self.kd_task[3:6] = task.kp_base_orientation, task.kd_base_orientation
+        self.kp_task[self.act_v], self.kd_task[self.act_v] = task.kp_joint, task.kd_joint
+        self.qdd_desired = np.zeros(robot.nv)
+        self.tau = np.zeros(self.act_v.size)
+        self.timings = np.zeros(len(PARTS))
+        self._scratch_v = np.zeros(robot.nv)
+        self._q_act = np.zeros(self.act_v.size)
+        self._v_act = np.zeros(self.act_v.size)
+        self._scratch_act = np.zeros(self.act_v.size)
+        self._started = False
+
+    @property
+    def solution(self) -> InverseDynamicsSolution:
+        return self.qp.solution
+
+    def reset(self, state: RobotState) -> None:
+        """Warm start the IK and restart the integrator at the measured state."""
+        self.ik.reset(state.q)
+        self.integrator.reset(state.q[self.act_q], state.v[self.act_v])
+        self._started = True
+
+    def compute(self, state: RobotState, reference: WholeBodyReference) -> np.ndarray:
+        """Motor torques (n_act,) [N m or N] for this tick; the returned buffer is reused.
+
+        Raises:
+            InfeasibleQPError: the QP has no solution this tick (the caller should damp).
+        """
+        if not self._started:
+            self.reset(state)
+        q, v, clock = state.q, state.v, time.perf_counter
+        start = clock()
+        self.ik.solve(reference, q)
+        after_ik = clock()
+        self.terms.update(q, v)
+        after_terms = clock()
+        qdd = self.qdd_desired
+        np.multiply(self.kp_task, pin.difference(self.robot.model, q, self.ik.q_d), out=qdd)
+        np.subtract(self.ik.v_d, v, out=self._scratch_v)
+        self._scratch_v *= self.kd_task
+        qdd += self._scratch_v
+        qdd += self.ik.a_d
+        self.qp.build(self.terms, qdd, reference.stance)
+        after_build = clock()
+        solution = self.qp.solve()
+        after_solve = clock()
+        np.take(q, self.act_q, out=self._q_act)
+        np.take(v, self.act_v, out=self._v_act)
+        np.take(solution.qdd, self.act_v, out=self._scratch_act)
+        integrator = self.integrator
+        integrator.step(self._scratch_act, self._q_act, self._v_act)
+        tau, scratch = self.tau, self._scratch_act
+        np.subtract(integrator.q_n, self._q_act, out=tau)
+        tau *= self.kp_imp
+        np.subtract(integrator.v_n, self._v_act, out=scratch)
+        scratch *= self.kd_imp
+        tau += scratch
+        tau += solution.tau
+        np.clip(tau, -self.tau_max, self.tau_max, out=tau)
+        end = clock()
+        timings = self.timings
+        timings[0] = after_ik - start
+        timings[1] = after_terms - after_ik
+        timings[2] = after_build - after_terms
+        timings[3] = after_solve - after_build
+        timings[4] = end - after_solve
+        return tau
