@@ -28,26 +28,35 @@ from trajopt.dynamics.spatial import (
     skew,
 )
 
+# Each angle function as (exact in theta [rad], Taylor series in theta^2 [rad^2]).
+HALF_SINC = (lambda t: cs.sin(t / 2) / t, lambda s: 0.5 - s / 48)
+HALF_COS = (lambda t: cs.cos(t / 2), lambda s: 1 - s / 8)
+V_FIRST = (lambda t: 2 * cs.sin(t / 2) ** 2 / t**2, lambda s: 0.5 - s / 24)
+V_SECOND = (lambda t: (t - cs.sin(t)) / t**3, lambda s: 1 / 6 - s / 120)
+V_INVERSE_SECOND = (
+    lambda t: (1 - (t / 2) * cs.cos(t / 2) / cs.sin(t / 2)) / t**2,
+    lambda s: 1 / 12 + s / 720,
+)
+
+
+def atan_ratio_series(s2: Expr, w: Expr) -> Expr:
+    """Taylor series of ``2 atan2(s, w) / s`` in ``s2 = s^2`` for ``w > 0``."""
+    return 2 / w - 2 * s2 / (3 * w**3)
+
 
 def _quaternion_exp(omega: Expr) -> Expr:
     """Unit quaternion ``[x, y, z, w]`` of the rotation vector ``omega`` [rad]."""
     t2 = cs.dot(omega, omega)
-    half_sinc = safe_angle_function(
-        t2, lambda t: cs.sin(t / 2) / t, lambda s: 0.5 - s / 48 + s * s / 3840
-    )
-    half_cos = safe_angle_function(t2, lambda t: cs.cos(t / 2), lambda s: 1 - s / 8 + s * s / 384)
+    half_sinc = safe_angle_function(t2, *HALF_SINC)
+    half_cos = safe_angle_function(t2, *HALF_COS)
     return cs.vertcat(half_sinc * omega, half_cos)
 
 
 def _left_jacobian_times(omega: Expr, x: Expr) -> Expr:
     """``V(omega) x``: the translation of ``exp6((x, omega))``."""
     t2 = cs.dot(omega, omega)
-    a = safe_angle_function(
-        t2, lambda t: 2 * cs.sin(t / 2) ** 2 / t**2, lambda s: 0.5 - s / 24 + s * s / 720
-    )
-    b = safe_angle_function(
-        t2, lambda t: (t - cs.sin(t)) / t**3, lambda s: 1 / 6 - s / 120 + s * s / 5040
-    )
+    a = safe_angle_function(t2, *V_FIRST)
+    b = safe_angle_function(t2, *V_SECOND)
     W = skew(omega)
     return x + a * (W @ x) + b * (W @ (W @ x))
 
@@ -59,9 +68,7 @@ def _quaternion_log(quat: Expr) -> Expr:
     w = sign * quat[3]
     s2 = cs.dot(u, u)
     factor = safe_angle_function(
-        s2,
-        lambda s: 2 * cs.atan2(s, w) / s,
-        lambda s2_: 2 / w - 2 * s2_ / (3 * w**3) + 2 * s2_ * s2_ / (5 * w**5),
+        s2, lambda s: 2 * cs.atan2(s, w) / s, lambda s2_: atan_ratio_series(s2_, w)
     )
     return factor * u
 
@@ -69,11 +76,7 @@ def _quaternion_log(quat: Expr) -> Expr:
 def _inverse_left_jacobian_times(omega: Expr, x: Expr) -> Expr:
     """``V(omega)^-1 x``: the linear part of ``log6`` for a translation ``x``."""
     t2 = cs.dot(omega, omega)
-    beta = safe_angle_function(
-        t2,
-        lambda t: (1 - (t / 2) * cs.cos(t / 2) / cs.sin(t / 2)) / t**2,
-        lambda s: 1 / 12 + s / 720 + s * s / 30240,
-    )
+    beta = safe_angle_function(t2, *V_INVERSE_SECOND)
     W = skew(omega)
     return x - 0.5 * (W @ x) + beta * (W @ (W @ x))
 

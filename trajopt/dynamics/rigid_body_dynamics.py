@@ -94,8 +94,10 @@ def crba(tree: KinematicTree, q: Expr) -> Expr:
             joint_j = tree.joint(j)
             rows = slice(joint_j.idx_v, joint_j.idx_v + joint_j.nv)
             block = cs.horzcat(*[project_force(joint_j, f) for f in F])
-            M[rows, cols] = block
-            if j != i:
+            if j == i:  # exact symmetry: R I R^T is symmetric only up to rounding
+                M[rows, cols] = 0.5 * (block + block.T) if joint_i.nv > 1 else block
+            else:
+                M[rows, cols] = block
                 M[cols, rows] = block.T
             if joint_j.parent != 0:
                 F = [force_act(local[j], f) for f in F]

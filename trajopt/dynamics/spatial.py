@@ -21,7 +21,8 @@ Motion = tuple[Expr, Expr]
 Force = tuple[Expr, Expr]
 Placement = tuple[Expr, Expr]
 
-SMALL_ANGLE_SQUARED = 1e-8  # [rad^2] below it, angle functions use their Taylor series
+SMALL_ANGLE_SQUARED = 1e-8  # [rad^2] below it, angle functions use a two-term Taylor series
+# (the next term is O(theta^4) < 1e-16 relative: exact to double precision)
 
 
 def skew(x: Expr) -> Expr:
