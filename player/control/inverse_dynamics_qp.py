@@ -68,7 +68,8 @@ class InverseDynamicsProblem:
     """QP data: :math:`\\min \\tfrac12 x^\\top H x + g^\\top x` s.t. :math:`A x = b` and
     :math:`lower \\le C x \\le upper`.
 
-    Also holds the torque map ``T``, ``t0`` (tau = T x + t0 [N m or N]) and the stance set.
+    Also holds the torque map ``T`` (the first rows of ``C``), ``t0`` (tau = T x + t0
+    [N m or N]) and the stance set.
     Arrays are the controller's buffers, overwritten every tick; ``copy`` them to keep.
     """
 
@@ -127,21 +128,24 @@ class InverseDynamicsQP:
         nv, n_act = robot.nv, len(robot.actuated_joint_names)
         self.nv, self.n_act = nv, n_act
         self.n = n = nv + 3 * N_FEET
-        self.actuated = np.asarray(robot.actuated_v_indices)
-        self.unactuated = np.setdiff1d(np.arange(nv), self.actuated)
+        actuated = np.asarray(robot.actuated_v_indices)
+        self.unactuated = np.setdiff1d(np.arange(nv), actuated)
+        contiguous = bool(np.all(np.diff(actuated) == 1))
+        self.actuated = slice(actuated[0], actuated[-1] + 1) if contiguous else actuated
         n_u = self.unactuated.size
         self.n_eq = n_u + 3 * N_FEET
         self.n_in = n_act + 5 * N_FEET
         self.tau_max = robot.tau_max
+        C = np.zeros((self.n_in, n))
         self.problem = InverseDynamicsProblem(
             H=np.zeros((n, n)),
             g=np.zeros(n),
             A=np.zeros((self.n_eq, n)),
             b=np.zeros(self.n_eq),
-            C=np.zeros((self.n_in, n)),
+            C=C,
             lower=np.zeros(self.n_in),
             upper=np.zeros(self.n_in),
-            T=np.zeros((n_act, n)),
+            T=C[:n_act],
             t0=np.zeros(n_act),
             stance=np.ones(N_FEET, dtype=bool),
         )
@@ -158,8 +162,8 @@ class InverseDynamicsQP:
         self._diagonal = np.arange(n)
         self._TtW = np.zeros((n, n_act))
         self._scratch_n = np.zeros(n)
-        self._scratch_eq = np.zeros((n_u, nv))
         self._fill_constant_rows()
+        self._set_stance(np.ones(N_FEET, dtype=bool))
         self._solvers: dict[int, proxsuite.proxqp.dense.QP] = {}
         self.retries = 0  # cold restarts after a failed warm-started solve
         self.x = np.zeros(n)
@@ -183,6 +187,21 @@ class InverseDynamicsQP:
         for i in range(N_FEET):
             C[row + i, self.nv + 3 * i + 2] = 1.0
 
+    def _set_stance(self, stance: np.ndarray) -> None:
+        """Force columns of the contact rows and normal-force bounds for a new stance set."""
+        p, cfg, n_u, nv = self.problem, self.config, self.unactuated.size, self.nv
+        p.stance[:] = stance
+        p.A[n_u:, nv:] = 0.0
+        normal_rows = self.n_act + 4 * N_FEET
+        for i in range(N_FEET):
+            if stance[i]:
+                p.lower[normal_rows + i] = cfg.force_normal_min
+            else:
+                p.A[n_u + 3 * i : n_u + 3 * i + 3, nv + 3 * i : nv + 3 * i + 3] = np.eye(3)
+                p.lower[normal_rows + i] = -cfg.force_normal_max
+            p.upper[normal_rows + i] = cfg.force_normal_max
+        self._swing_rows = n_u + np.flatnonzero(np.repeat(~p.stance, 3))
+
     def build(
         self, terms: ContactDynamics, qdd_desired: np.ndarray, stance: np.ndarray
     ) -> InverseDynamicsProblem:
@@ -196,40 +215,28 @@ class InverseDynamicsQP:
         Returns:
             The problem (the controller's buffers).
         """
-        p, nv, n_act, cfg = self.problem, self.nv, self.n_act, self.config
+        p, nv, n_act = self.problem, self.nv, self.n_act
         n_u = self.unactuated.size
-        p.stance[:] = stance
-        # Torque map T x + t0 and its bounds.
-        np.take(terms.M, self.actuated, axis=0, out=p.T[:, :nv])
+        # Torque map T x + t0 (T is the first rows of C) and its bounds.
+        p.T[:, :nv] = terms.M[self.actuated]
         np.negative(terms.J[:, self.actuated].T, out=p.T[:, nv:])
-        np.take(terms.h, self.actuated, out=p.t0)
-        p.C[:n_act] = p.T
+        p.t0[:] = terms.h[self.actuated]
         np.subtract(-self.tau_max, p.t0, out=p.lower[:n_act])
         np.subtract(self.tau_max, p.t0, out=p.upper[:n_act])
         # Unactuated dynamics rows.
-        np.take(terms.M, self.unactuated, axis=0, out=self._scratch_eq)
-        p.A[:n_u, :nv] = self._scratch_eq
-        np.negative(terms.J[:, self.unactuated].T, out=p.A[:n_u, nv:])
-        np.negative(terms.h[self.unactuated], out=p.b[:n_u])
+        np.take(terms.M, self.unactuated, axis=0, out=p.A[:n_u, :nv])
+        np.negative(np.take(terms.J, self.unactuated, axis=1).T, out=p.A[:n_u, nv:])
+        np.negative(np.take(terms.h, self.unactuated), out=p.b[:n_u])
         # Contact rows (stance) or zero force (swing); normal-force bounds.
-        normal_rows = n_act + 4 * N_FEET
-        for i in range(N_FEET):
-            rows = slice(n_u + 3 * i, n_u + 3 * i + 3)
-            force = slice(nv + 3 * i, nv + 3 * i + 3)
-            if stance[i]:
-                p.A[rows, :nv] = terms.J[3 * i : 3 * i + 3]
-                p.A[rows, nv:] = 0.0
-                np.negative(terms.Jdot_v[3 * i : 3 * i + 3], out=p.b[rows])
-                p.lower[normal_rows + i] = cfg.force_normal_min
-                p.upper[normal_rows + i] = cfg.force_normal_max
-            else:
-                p.A[rows] = 0.0
-                p.A[rows, force] = np.eye(3)
-                p.b[rows] = 0.0
-                p.lower[normal_rows + i] = -cfg.force_normal_max
-                p.upper[normal_rows + i] = cfg.force_normal_max
+        p.A[n_u:, :nv] = terms.J
+        np.negative(terms.Jdot_v, out=p.b[n_u:])
+        if not np.array_equal(stance, p.stance):
+            self._set_stance(stance)
+        if not p.stance.all():
+            p.A[self._swing_rows, :nv] = 0.0
+            p.b[self._swing_rows] = 0.0
         # Cost.
-        np.multiply(p.T.T, cfg.weight_torque, out=self._TtW)
+        np.multiply(p.T.T, self.config.weight_torque, out=self._TtW)
         np.matmul(self._TtW, p.T, out=p.H)
         p.H[self._diagonal, self._diagonal] += self._weights_x
         np.matmul(self._TtW, p.t0, out=p.g)

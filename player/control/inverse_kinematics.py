@@ -40,6 +40,7 @@ class InverseKinematicsConfig:
     damping_rates: float = 1e-4  # [m] lambda of the velocity and acceleration solves
     iterations: int = 3  # most Newton steps per tick
     tolerance: float = 1e-6  # [m] stop when every foot is this close to its target
+    single_step_below: float = 3e-4  # [m] one last step from an error this small suffices
     acceleration_feed_forward: bool = True  # compute a^d (else a^d = 0)
 
 
@@ -63,9 +64,6 @@ class InverseKinematics:
                 for leg in rd.LEG_NAMES
             ]
         )
-        if not np.all(np.diff(self.leg_v, axis=1) == 1):
-            raise ValueError("each leg's joints must be consecutive in v")
-        self._leg_slices = tuple(slice(int(row[0]), int(row[0]) + 3) for row in self.leg_v)
         self.leg_q = np.array(
             [
                 [robot.joint_q_index(f"{leg}_{part}_joint") for part in _LEG_JOINTS]
@@ -86,10 +84,18 @@ class InverseKinematics:
         self.q_d = robot.standing_configuration()
         self.v_d = np.zeros(robot.nv)
         self.a_d = np.zeros(robot.nv)
-        self.error_feet = np.zeros((N_FEET, 3))  # [m] target minus reached, last solve
+        # [m] target minus reached at the last evaluation (before a final small step, if any)
+        self.error_feet = np.zeros((N_FEET, 3))
+        self._foot_jacobians = np.zeros((N_FEET, 3, robot.nv))
+        self._leg_index = (
+            np.arange(N_FEET)[:, None, None],
+            np.arange(3)[None, :, None],
+            self.leg_v[:, None, :],
+        )
         self._leg_jacobians = np.zeros((N_FEET, 3, 3))
-        self._base_jacobians = np.zeros((N_FEET, 3, 6))
         self._normal = np.zeros((N_FEET, 3, 3))
+        self._inverse = np.zeros((N_FEET, 3, 3))
+        self._column = np.zeros((N_FEET, 3, 1))
         self._rhs = np.zeros((N_FEET, 3))
         self._damping_steps = np.eye(3) * config.damping**2
         self._damping_rates = np.eye(3) * config.damping_rates**2
@@ -100,22 +106,26 @@ class InverseKinematics:
         self.q_d[:] = q
 
     def _jacobians(self) -> None:
-        """Leg and base blocks of the foot Jacobians at q_d, and the foot errors."""
-        model, data = self.model, self.data
+        """Foot Jacobians (LOCAL_WORLD_ALIGNED, linear rows) and positions at q_d."""
+        model, data, jacobians = self.model, self.data, self._foot_jacobians
         pin.computeJointJacobians(model, data, self.q_d)
         pin.updateFramePlacements(model, data)
         for i, frame in enumerate(self.foot_ids):
-            jacobian = pin.getFrameJacobian(model, data, frame, _LWA)
-            self._leg_jacobians[i] = jacobian[:3, self._leg_slices[i]]
-            self._base_jacobians[i] = jacobian[:3, :6]
+            jacobians[i] = pin.getFrameJacobian(model, data, frame, _LWA)[:3]
             self.error_feet[i] = data.oMf[frame].translation
+        self._leg_jacobians[:] = jacobians[self._leg_index]
 
-    def _solve_legs(self, rhs: np.ndarray, out: np.ndarray, damping: np.ndarray) -> None:
-        """out (4, 3) = damped least-squares solution of the leg blocks for rhs (4, 3)."""
-        np.matmul(self._leg_jacobians.transpose(0, 2, 1), self._leg_jacobians, out=self._normal)
+    def _damped_inverse(self, damping: np.ndarray) -> None:
+        """``_inverse`` (4, 3, 3) = J^T (J J^T + lambda^2 I)^-1 of each leg block."""
+        legs = self._leg_jacobians
+        np.matmul(legs, legs.transpose(0, 2, 1), out=self._normal)
         self._normal += damping
-        np.matmul(self._leg_jacobians.transpose(0, 2, 1), rhs[:, :, None], out=out[:, :, None])
-        out[:] = np.linalg.solve(self._normal, out[:, :, None])[:, :, 0]
+        np.matmul(legs.transpose(0, 2, 1), np.linalg.inv(self._normal), out=self._inverse)
+
+    def _apply_inverse(self, rhs: np.ndarray, out: np.ndarray) -> None:
+        """out (4, 3) = ``_inverse`` applied to rhs (4, 3) leg by leg."""
+        np.matmul(self._inverse, rhs[:, :, None], out=self._column)
+        out[:] = self._column[:, :, 0]
 
     def solve(self, reference: WholeBodyReference, q: np.ndarray) -> None:
         """Fill ``q_d`` (nq,), ``v_d`` (nv,), ``a_d`` (nv,) for the reference.
@@ -131,15 +141,24 @@ class InverseKinematics:
         self.q_d[3:7] = pin.Quaternion(rotation).coeffs()
         self.q_d[self.arm_q] = self.arm_folded
         self.q_d[self.passive_q] = q[self.passive_q]
-        step = self._rhs
-        for _ in range(self.config.iterations):
+        step, cfg = self._rhs, self.config
+        fresh = False  # _inverse holds the rates' inverse at the current Jacobians
+        for _ in range(cfg.iterations):
             self._jacobians()
             np.subtract(reference.position_feet_in_world, self.error_feet, out=self.error_feet)
-            if np.abs(self.error_feet).max() < self.config.tolerance:
+            largest = np.abs(self.error_feet).max()
+            if largest < cfg.tolerance:
                 break
-            self._solve_legs(self.error_feet, step, self._damping_steps)
+            # From a small error one Newton step leaves O(error^2): take it with the rates'
+            # (light) damping and reuse those Jacobians, one step stale, for v^d and a^d.
+            last = largest < cfg.single_step_below
+            self._damped_inverse(self._damping_rates if last else self._damping_steps)
+            self._apply_inverse(self.error_feet, step)
             self.q_d[self.leg_q] += step
             np.clip(self.q_d, self.q_lower, self.q_upper, out=self.q_d)
+            if last:
+                fresh = True
+                break
         else:
             self._jacobians()
             np.subtract(reference.position_feet_in_world, self.error_feet, out=self.error_feet)
@@ -147,9 +166,11 @@ class InverseKinematics:
         v_d = self.v_d
         v_d[:3] = rotation.T @ reference.velocity_base_in_world
         v_d[3:6] = rotation.T @ reference.angular_velocity_base_in_world
-        np.matmul(self._base_jacobians, v_d[:6], out=step)
+        if not fresh:
+            self._damped_inverse(self._damping_rates)
+        np.matmul(self._foot_jacobians[:, :, :6], v_d[:6], out=step)
         np.subtract(reference.velocity_feet_in_world, step, out=step)
-        self._solve_legs(step, step, self._damping_rates)
+        self._apply_inverse(step, step)
         v_d[self.leg_v] = step
         self.a_d[:] = 0.0
         if self.config.acceleration_feed_forward:
@@ -169,7 +190,7 @@ class InverseKinematics:
         step = self._rhs
         for i, frame in enumerate(self.foot_ids):
             step[i] = pin.getFrameClassicalAcceleration(model, data, frame, _LWA).linear
-        step += self._base_jacobians @ a_d[:6]
+        step += self._foot_jacobians[:, :, :6] @ a_d[:6]
         np.subtract(reference.acceleration_feet_in_world, step, out=step)
-        self._solve_legs(step, step, self._damping_rates)
+        self._apply_inverse(step, step)
         a_d[self.leg_v] = step

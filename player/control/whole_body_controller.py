@@ -84,9 +84,12 @@ class WholeBodyController:
         self.ik = InverseKinematics(robot, cfg.ik)
         self.terms = ContactDynamics(robot)
         self.qp = InverseDynamicsQP(robot, self.friction, cfg.qp)
-        self.integrator = JointIntegrator(len(robot.actuated_joint_names), self.dt, cfg.integrator)
-        self.act_v = np.asarray(robot.actuated_v_indices)
-        self.act_q = np.array([robot.joint_q_index(n) for n in robot.actuated_joint_names])
+        n_act = len(robot.actuated_joint_names)
+        self.integrator = JointIntegrator(n_act, self.dt, cfg.integrator)
+        self.act_v = _as_slice(np.asarray(robot.actuated_v_indices))
+        self.act_q = _as_slice(
+            np.array([robot.joint_q_index(n) for n in robot.actuated_joint_names])
+        )
         self.tau_max = robot.tau_max
         self.kp_imp, self.kd_imp = cfg.impedance.vectors(robot)
         task = cfg.task
@@ -96,12 +99,10 @@ class WholeBodyController:
         self.kp_task[3:6], self.kd_task[3:6] = task.kp_base_orientation, task.kd_base_orientation
         self.kp_task[self.act_v], self.kd_task[self.act_v] = task.kp_joint, task.kd_joint
         self.qdd_desired = np.zeros(robot.nv)
-        self.tau = np.zeros(self.act_v.size)
+        self.tau = np.zeros(n_act)
         self.timings = np.zeros(len(PARTS))
         self._scratch_v = np.zeros(robot.nv)
-        self._q_act = np.zeros(self.act_v.size)
-        self._v_act = np.zeros(self.act_v.size)
-        self._scratch_act = np.zeros(self.act_v.size)
+        self._scratch_act = np.zeros(n_act)
         self._started = False
 
     @property
@@ -138,15 +139,13 @@ class WholeBodyController:
         after_build = clock()
         solution = self.qp.solve()
         after_solve = clock()
-        np.take(q, self.act_q, out=self._q_act)
-        np.take(v, self.act_v, out=self._v_act)
-        np.take(solution.qdd, self.act_v, out=self._scratch_act)
+        q_act, v_act = q[self.act_q], v[self.act_v]
         integrator = self.integrator
-        integrator.step(self._scratch_act, self._q_act, self._v_act)
+        integrator.step(solution.qdd[self.act_v], q_act, v_act)
         tau, scratch = self.tau, self._scratch_act
-        np.subtract(integrator.q_n, self._q_act, out=tau)
+        np.subtract(integrator.q_n, q_act, out=tau)
         tau *= self.kp_imp
-        np.subtract(integrator.v_n, self._v_act, out=scratch)
+        np.subtract(integrator.v_n, v_act, out=scratch)
         scratch *= self.kd_imp
         tau += scratch
         tau += solution.tau
@@ -159,3 +158,10 @@ class WholeBodyController:
         timings[3] = after_solve - after_build
         timings[4] = end - after_solve
         return tau
+
+
+def _as_slice(indices: np.ndarray) -> slice | np.ndarray:
+    """A slice for consecutive indices (a view, no copy), else the index array."""
+    if indices.size and np.all(np.diff(indices) == 1):
+        return slice(int(indices[0]), int(indices[-1]) + 1)
+    return indices

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pinocchio as pin
+import pytest
 
 from models.robot_model import ARM_FOLDED
 from player.control.inverse_kinematics import InverseKinematics, InverseKinematicsConfig
@@ -38,7 +39,7 @@ def random_reference(robot, rng):
 
 def test_reaches_foot_targets_from_the_standing_posture(robot):
     rng = np.random.default_rng(8)
-    ik = InverseKinematics(robot, InverseKinematicsConfig(iterations=20))
+    ik = InverseKinematics(robot, InverseKinematicsConfig(iterations=20, single_step_below=0.0))
     for _ in range(5):
         reference, q_true = random_reference(robot, rng)
         ik.reset(robot.standing_configuration())
@@ -53,27 +54,29 @@ def test_reaches_foot_targets_from_the_standing_posture(robot):
         )
 
 
-def test_warm_start_tracks_a_moving_target_in_few_iterations(robot):
-    """Default settings (a few Newton steps) follow a reference that moves 1 mm per tick."""
+@pytest.mark.parametrize("speed", [1e-3, 1e-4])  # [m / tick]: several steps, or one
+def test_warm_start_tracks_a_moving_target_in_few_iterations(robot, speed):
+    """Default settings (a few Newton steps at most) follow a moving reference to 1 um."""
     rng = np.random.default_rng(9)
     reference, q_true = random_reference(robot, rng)
     ik = InverseKinematics(robot)
     ik.reset(q_true)
     for k in range(50):
         shifted = WholeBodyReference(
-            position_base_in_world=reference.position_base_in_world + [0.0, 0.001 * k, 0.0],
+            position_base_in_world=reference.position_base_in_world + [0.0, speed * k, 0.0],
             rotation_base_to_world=reference.rotation_base_to_world,
             stance=reference.stance,
             position_feet_in_world=reference.position_feet_in_world,
         )
         ik.solve(shifted, q_true)
-        assert np.abs(ik.error_feet).max() < 1e-6
+        reached = feet_positions(robot, ik.q_d)
+        assert np.abs(reached - shifted.position_feet_in_world).max() < 1e-6
 
 
 def test_velocities_and_accelerations_match_finite_differences(robot):
     """p(q^d) moves with the reference foot velocity; J a^d + Jdot v^d is its acceleration."""
     rng = np.random.default_rng(10)
-    ik = InverseKinematics(robot, InverseKinematicsConfig(iterations=20))
+    ik = InverseKinematics(robot, InverseKinematicsConfig(iterations=20, single_step_below=0.0))
     model = robot.model
     for _ in range(3):
         reference, q_true = random_reference(robot, rng)

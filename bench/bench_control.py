@@ -1,0 +1,242 @@
+"""Speed of the whole-body controller: one tick (state -> IK -> QP -> torques) and its parts.
+
+The robot, on the top tray in MuJoCo, shifts its body over a support triangle, lifts a foot
+and puts it back (4- and 3-foot stances), while every tick is timed. In the same run, the
+QP of sampled ticks is re-solved by cvxpy (parameterised, DPP, Clarabel) and by proxsuite
+in the paper's original variables (qdd, tau, F), to compare with the eliminated form.
+"""
+
+from __future__ import annotations
+
+import time
+
+import cvxpy as cp
+import numpy as np
+import pinocchio as pin
+import proxsuite
+
+from models.column import default_column
+from models.robot_model import RobotModel
+from player.control import PARTS, ContactDynamics, WholeBodyController, WholeBodyReference
+from player.mujoco_backend import MujocoBackend
+
+SAMPLES_CVXPY = 40  # ticks re-solved by cvxpy
+
+
+def _smooth(t: float, duration: float) -> tuple[float, float, float]:
+    if t <= 0.0:
+        return 0.0, 0.0, 0.0
+    if t >= duration:
+        return 1.0, 0.0, 0.0
+    x = t / duration
+    return (
+        10 * x**3 - 15 * x**4 + 6 * x**5,
+        (30 * x**2 - 60 * x**3 + 30 * x**4) / duration,
+        (60 * x - 180 * x**2 + 120 * x**3) / duration**2,
+    )
+
+
+def _references(state, feet0: np.ndarray, dt: float):
+    """The shift-lift-land-back motion, one reference per tick."""
+    start = state.q[:3].copy()
+    yaw = pin.rpy.matrixToRpy(pin.Quaternion(state.q[3:7]).toRotationMatrix())[2]
+    level = pin.utils.rpyToMatrix(0.0, 0.0, yaw)
+    shift, lift = np.array([-0.03, -0.04, 0.0]), np.array([0.0, 0.0, 0.05])
+    for k in range(int(round(4.0 / dt))):
+        t = k * dt
+        base = np.subtract(_smooth(t - 0.3, 1.0), _smooth(t - 3.0, 1.0))
+        foot = np.subtract(_smooth(t - 1.6, 0.5), _smooth(t - 2.3, 0.5))
+        feet, velocity, acceleration = feet0.copy(), np.zeros((4, 3)), np.zeros((4, 3))
+        feet[0] += lift * foot[0]
+        velocity[0], acceleration[0] = lift * foot[1], lift * foot[2]
+        stance = np.array([not 1.6 <= t < 2.8, True, True, True])
+        yield WholeBodyReference(
+            start + shift * base[0],
+            level,
+            stance,
+            feet,
+            velocity,
+            acceleration,
+            shift * base[1],
+            np.zeros(3),
+            shift * base[2],
+        )
+
+
+class _CvxpyQP:
+    """The same eliminated QP as a parameterised cvxpy problem (cost via a Cholesky factor)."""
+
+    def __init__(self, n: int, n_eq: int, n_in: int) -> None:
+        self.x = cp.Variable(n)
+        self.L, self.g = cp.Parameter((n, n)), cp.Parameter(n)
+        self.A, self.b = cp.Parameter((n_eq, n)), cp.Parameter(n_eq)
+        self.C, self.lower, self.upper = (
+            cp.Parameter((n_in, n)),
+            cp.Parameter(n_in),
+            cp.Parameter(n_in),
+        )
+        cost = 0.5 * cp.sum_squares(self.L @ self.x) + self.g @ self.x
+        self.problem = cp.Problem(
+            cp.Minimize(cost),
+            [
+                self.A @ self.x == self.b,
+                self.C @ self.x <= self.upper,
+                self.C @ self.x >= self.lower,
+            ],
+        )
+
+    def solve(self, p) -> np.ndarray:
+        self.L.value = np.linalg.cholesky(p.H).T
+        self.g.value, self.A.value, self.b.value, self.C.value = p.g, p.A, p.b, p.C
+        self.lower.value, self.upper.value = np.maximum(p.lower, -1e6), p.upper
+        self.problem.solve(solver=cp.CLARABEL)
+        return self.x.value
+
+
+class _FullFormQP:
+    """proxsuite on the paper's variables (qdd, tau, F): dynamics as nv equality rows."""
+
+    def __init__(self, controller: WholeBodyController) -> None:
+        robot, qp = controller.robot, controller.qp
+        self.nv, self.n_act = robot.nv, qp.n_act
+        self.n = self.nv + self.n_act + 12
+        self.n_eq = self.nv + 12
+        self.n_in = self.n_act + 20
+        self.S = robot.selection
+        self.H, self.g = np.zeros((self.n, self.n)), np.zeros(self.n)
+        self.A, self.b = np.zeros((self.n_eq, self.n)), np.zeros(self.n_eq)
+        self.C = np.zeros((self.n_in, self.n))
+        self.lower, self.upper = np.zeros(self.n_in), np.zeros(self.n_in)
+        self.solvers: dict[int, proxsuite.proxqp.dense.QP] = {}
+
+    def build(self, terms: ContactDynamics, controller: WholeBodyController) -> None:
+        nv, na, p, cfg = self.nv, self.n_act, controller.qp.problem, controller.qp.config
+        weights = controller.qp._weights_x  # same weights as the eliminated form
+        self.H[:] = 0.0
+        self.H[np.arange(nv), np.arange(nv)] = 2 * weights[:nv]
+        self.H[np.arange(nv, nv + na), np.arange(nv, nv + na)] = 2 * cfg.weight_torque
+        self.H[np.arange(nv + na, self.n), np.arange(nv + na, self.n)] = 2 * weights[nv:]
+        self.g[:] = 0.0
+        self.g[:nv] = -2 * weights[:nv] * controller.qdd_desired
+        self.A[:nv, :nv], self.A[:nv, nv : nv + na] = terms.M, -self.S.T
+        self.A[:nv, nv + na :], self.b[:nv] = -terms.J.T, -terms.h
+        n_u = controller.qp.unactuated.size
+        self.A[nv:, :nv], self.A[nv:, nv + na :] = p.A[n_u:, :nv], p.A[n_u:, nv:]
+        self.b[nv:] = p.b[n_u:]
+        self.C[:na] = 0.0
+        self.C[np.arange(na), nv + np.arange(na)] = 1.0
+        self.lower[:na], self.upper[:na] = -controller.tau_max, controller.tau_max
+        self.C[na:, nv + na :] = p.C[na:, nv:]
+        self.lower[na:], self.upper[na:] = p.lower[na:], p.upper[na:]
+
+    def solve(self, stance: np.ndarray) -> None:
+        key = int(stance @ (1 << np.arange(4)))
+        qp = self.solvers.get(key)
+        args = (self.H, self.g, self.A, self.b, self.C, self.lower, self.upper)
+        if qp is None:
+            qp = self.solvers[key] = proxsuite.proxqp.dense.QP(self.n, self.n_eq, self.n_in)
+            qp.settings.eps_abs, qp.settings.eps_rel = 1e-7, 0.0
+            qp.settings.initial_guess = (
+                proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            )
+            qp.init(*args)
+        else:
+            qp.update(*args)
+        qp.solve()
+
+
+def _figure(value: float, unit: str, note: str) -> dict:
+    return {"value": float(value), "unit": unit, "note": note}
+
+
+def run() -> dict[str, dict]:
+    robot = RobotModel()
+    column = default_column()
+    backend = MujocoBackend(column, robot)
+    state = backend.reset()
+    controller = WholeBodyController(robot, column.friction, backend.dt)
+    controller.reset(state)
+    terms = ContactDynamics(robot)
+    terms.update(state.q, state.v)
+    full = _FullFormQP(controller)
+    references = list(_references(state, terms.position_feet_in_world.copy(), backend.dt))
+    qp = controller.qp
+    reference_cvxpy = _CvxpyQP(qp.n, qp.n_eq, qp.n_in)
+    sample_every = len(references) // SAMPLES_CVXPY
+    ticks, parts, steps, full_solve, cvxpy_solve = [], [], [], [], []
+    force_error = 0.0
+    for k, reference in enumerate(references):
+        start = time.perf_counter()
+        tau = controller.compute(state, reference)
+        ticks.append(time.perf_counter() - start)
+        parts.append(controller.timings.copy())
+        if k % sample_every == 0:
+            start = time.perf_counter()
+            x = reference_cvxpy.solve(qp.problem)
+            cvxpy_solve.append(time.perf_counter() - start)
+            force_error = max(force_error, float(np.abs(x[qp.nv :] - qp.x[qp.nv :]).max()))
+        if k % 2 == 0:
+            full.build(controller.terms, controller)
+            start = time.perf_counter()
+            full.solve(reference.stance)
+            full_solve.append(time.perf_counter() - start)
+        start = time.perf_counter()
+        state = backend.step(tau)
+        steps.append(time.perf_counter() - start)
+    ticks_us = np.array(ticks) * 1e6
+    parts_us = np.array(parts) * 1e6
+    qp_us = parts_us[:, PARTS.index("build")] + parts_us[:, PARTS.index("solve")]
+    loop_us = ticks_us + np.array(steps) * 1e6
+    results = {
+        "control_tick_median": _figure(
+            np.median(ticks_us), "us", "whole-body tick: state -> IK -> QP -> torques"
+        ),
+        "control_tick_p99": _figure(np.percentile(ticks_us, 99), "us", "target <= 500 us"),
+        "control_loop_with_mujoco_p99": _figure(
+            np.percentile(loop_us, 99), "us", "tick plus one MuJoCo step"
+        ),
+        "control_qp_p99": _figure(
+            np.percentile(qp_us, 99), "us", "QP build + solve, target <= 200 us"
+        ),
+    }
+    notes = {
+        "ik": "leg IK: q^d, v^d, a^d",
+        "terms": "pinocchio M, h, J, Jdot v",
+        "build": "QP matrices update",
+        "solve": "proxsuite dense, warm-started",
+        "impedance": "Euler integration and impedance law",
+    }
+    for i, name in enumerate(PARTS):
+        results[f"control_{name}_median"] = _figure(np.median(parts_us[:, i]), "us", notes[name])
+        results[f"control_{name}_p99"] = _figure(
+            np.percentile(parts_us[:, i], 99), "us", notes[name]
+        )
+    solve_us = parts_us[:, PARTS.index("solve")]
+    full_us = np.array(full_solve) * 1e6
+    cvxpy_us = np.array(cvxpy_solve) * 1e6
+    results.update(
+        {
+            "control_qp_full_form_solve_median": _figure(
+                np.median(full_us), "us", "proxsuite on (qdd, tau, F), 51 variables, same run"
+            ),
+            "control_qp_full_form_solve_p99": _figure(np.percentile(full_us, 99), "us", ""),
+            "control_qp_cvxpy_median": _figure(
+                np.median(cvxpy_us), "us", "cvxpy (DPP, Clarabel) on the same QP"
+            ),
+            "control_qp_cvxpy_ratio": _figure(
+                np.median(cvxpy_us) / np.median(solve_us),
+                "x",
+                "cvxpy median / proxsuite median, same run",
+            ),
+            "control_qp_cvxpy_force_difference": _figure(
+                force_error, "N", "largest foot-force difference vs cvxpy"
+            ),
+            "control_qp_retries": _figure(qp.retries, "count", "cold restarts of the QP solver"),
+        }
+    )
+    return results
+
+
+if __name__ == "__main__":
+    for key, figure in run().items():
+        print(f"{key:<40} {figure['value']:>10.4g} {figure['unit']:<6} {figure['note']}")
