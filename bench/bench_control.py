@@ -8,6 +8,7 @@ in the paper's original variables (qdd, tau, F), to compare with the eliminated 
 
 from __future__ import annotations
 
+import os
 import time
 
 import cvxpy as cp
@@ -163,12 +164,13 @@ def run() -> dict[str, dict]:
     qp = controller.qp
     reference_cvxpy = _CvxpyQP(qp.n, qp.n_eq, qp.n_in)
     sample_every = len(references) // SAMPLES_CVXPY
-    ticks, parts, steps, full_solve, cvxpy_solve = [], [], [], [], []
+    ticks, cpu, parts, steps, full_solve, cvxpy_solve = [], [], [], [], [], []
     force_error = 0.0
     for k, reference in enumerate(references):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.thread_time()
         tau = controller.compute(state, reference)
         ticks.append(time.perf_counter() - start)
+        cpu.append(time.thread_time() - start_cpu)
         parts.append(controller.timings.copy())
         if k % sample_every == 0:
             start = time.perf_counter()
@@ -187,11 +189,20 @@ def run() -> dict[str, dict]:
     parts_us = np.array(parts) * 1e6
     qp_us = parts_us[:, PARTS.index("build")] + parts_us[:, PARTS.index("solve")]
     loop_us = ticks_us + np.array(steps) * 1e6
+    cpu_us = np.array(cpu) * 1e6
+    load = os.getloadavg()[0]
     results = {
         "control_tick_median": _figure(
             np.median(ticks_us), "us", "whole-body tick: state -> IK -> QP -> torques"
         ),
-        "control_tick_p99": _figure(np.percentile(ticks_us, 99), "us", "target <= 500 us"),
+        "control_tick_p99": _figure(
+            np.percentile(ticks_us, 99), "us", f"target <= 500 us; load average {load:.1f}"
+        ),
+        "control_tick_p90": _figure(np.percentile(ticks_us, 90), "us", "wall clock"),
+        "control_tick_cpu_median": _figure(
+            np.median(cpu_us), "us", "thread CPU time, immune to preemption by other processes"
+        ),
+        "control_tick_cpu_p99": _figure(np.percentile(cpu_us, 99), "us", "thread CPU time"),
         "control_loop_with_mujoco_p99": _figure(
             np.percentile(loop_us, 99), "us", "tick plus one MuJoCo step"
         ),

@@ -41,6 +41,7 @@ N_FEET = 4
 _INFINITY = 1e20  # [-] bound that proxsuite treats as absent
 _WARM = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
 _COLD = proxsuite.proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
+_SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 _BITS = 1 << np.arange(N_FEET)  # stance set -> solver key
 
 
@@ -296,7 +297,4 @@ class InverseDynamicsQP:
 
     @staticmethod
     def _solved(qp: proxsuite.proxqp.dense.QP) -> bool:
-        return bool(
-            qp.results.info.status == proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
-            and np.all(np.isfinite(qp.results.x))
-        )
+        return bool(qp.results.info.status == _SOLVED and math.isfinite(float(qp.results.x.sum())))

@@ -155,7 +155,7 @@ class InverseKinematics:
             self._damped_inverse(self._damping_rates if last else self._damping_steps)
             self._apply_inverse(self.error_feet, step)
             self.q_d[self.leg_q] += step
-            np.clip(self.q_d, self.q_lower, self.q_upper, out=self.q_d)
+            np.minimum(np.maximum(self.q_d, self.q_lower, out=self.q_d), self.q_upper, out=self.q_d)
             if last:
                 fresh = True
                 break

@@ -61,11 +61,16 @@ class JointIntegrator:
         self.v_n += self.alpha_v * v
         self.v_n += self.dt * qdd
         np.subtract(self.v_n, v, out=scratch)
-        np.clip(scratch, -cfg.max_velocity_error, cfg.max_velocity_error, out=scratch)
+        _clip(scratch, cfg.max_velocity_error)
         np.add(v, scratch, out=self.v_n)
         self.q_n *= 1.0 - self.alpha_q
         self.q_n += self.alpha_q * q
         self.q_n += self.dt * self.v_n
         np.subtract(self.q_n, q, out=scratch)
-        np.clip(scratch, -cfg.max_position_error, cfg.max_position_error, out=scratch)
+        _clip(scratch, cfg.max_position_error)
         np.add(q, scratch, out=self.q_n)
+
+
+def _clip(values: np.ndarray, bound: float) -> None:
+    """Clip values (n,) to [-bound, bound] in place."""
+    np.minimum(np.maximum(values, -bound, out=values), bound, out=values)

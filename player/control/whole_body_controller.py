@@ -91,6 +91,7 @@ class WholeBodyController:
             np.array([robot.joint_q_index(n) for n in robot.actuated_joint_names])
         )
         self.tau_max = robot.tau_max
+        self._tau_min = -self.tau_max
         self.kp_imp, self.kd_imp = cfg.impedance.vectors(robot)
         task = cfg.task
         self.kp_task = np.zeros(robot.nv)
@@ -149,7 +150,7 @@ class WholeBodyController:
         scratch *= self.kd_imp
         tau += scratch
         tau += solution.tau
-        np.clip(tau, -self.tau_max, self.tau_max, out=tau)
+        np.minimum(np.maximum(tau, self._tau_min, out=tau), self.tau_max, out=tau)
         end = clock()
         timings = self.timings
         timings[0] = after_ik - start
