@@ -64,7 +64,7 @@ class ManwayEstimate:
         short_side = 0.5 * ((vertices[0] - vertices[3]) + (vertices[1] - vertices[2]))[:2]
         if np.linalg.norm(short_side) > np.linalg.norm(long_side):
             vertices = np.roll(vertices, -1, axis=0)
-            long_side, short_side = -short_side, long_side
+            long_side, short_side = short_side, -long_side
         yaw = math.atan2(long_side[1], long_side[0])
         if not -0.5 * math.pi < yaw <= 0.5 * math.pi:
             vertices = np.roll(vertices, 2, axis=0)
