@@ -112,7 +112,7 @@ class _FullFormQP:
 
     def build(self, terms: ContactDynamics, controller: WholeBodyController) -> None:
         nv, na, p, cfg = self.nv, self.n_act, controller.qp.problem, controller.qp.config
-        weights = controller.qp._weights_x  # same weights as the eliminated form
+        weights = controller.qp.weights  # same weights as the eliminated form
         self.H[:] = 0.0
         self.H[np.arange(nv), np.arange(nv)] = 2 * weights[:nv]
         self.H[np.arange(nv, nv + na), np.arange(nv, nv + na)] = 2 * cfg.weight_torque

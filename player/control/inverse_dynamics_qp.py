@@ -19,10 +19,17 @@ the contact rows (stance) or :math:`F_i = 0` (swing) -- the structure never chan
 solver stays warm across stance changes. Inequalities: :math:`-\\tau_{max} - t_0 \\le T x \\le
 \\tau_{max} - t_0`; the friction pyramid :math:`|F_{x}|, |F_{y}| \\le \\mu' F_z` with
 :math:`\\mu' = \\mu / \\sqrt 2` (inscribed in the cone) or :math:`\\mu`; and
-:math:`f_{z,min} \\le F_z \\le f_{z,max}` for a stance foot. The cost is
-:math:`\\tfrac12 x^\\top H x + g^\\top x` with :math:`H = 2 (\\mathrm{diag}(W_{\\ddot q}, W_c)
-+ T^\\top W_\\tau T)` and :math:`g = 2 (-W_{\\ddot q} \\ddot q^d \\oplus 0 + T^\\top W_\\tau t_0)`.
-Solved by proxsuite's dense ProxQP, initialised once and warm-started from the last tick.
+:math:`f_{z,min} \\le F_z \\le f_{z,max}` for a stance foot. Half the paper's cost is,
+up to a constant, :math:`\\tfrac12 x^\\top H x + g^\\top x` with
+:math:`H = \\mathrm{diag}(W_{\\ddot q}, W_c) + T^\\top W_\\tau T` and
+:math:`g = -W_{\\ddot q} \\ddot q^d \\oplus 0 + T^\\top W_\\tau t_0`.
+
+Solved by proxsuite's dense ProxQP, warm-started from the previous tick, with one solver per
+stance set: its preconditioner, computed at the set's first use, is kept (recomputing it
+costs ~190 us), and a preconditioner computed for another stance set made warm-started
+solves report false primal infeasibility. Measured in ``bench/bench_control.py`` (same run,
+2 loaded cores): this 35-variable form solves in ~100 us at the median against ~140 us for
+the paper's 51-variable form in (qdd, tau, F), hence the elimination.
 """
 
 from __future__ import annotations
@@ -150,16 +157,16 @@ class InverseDynamicsQP:
             t0=np.zeros(n_act),
             stance=np.ones(N_FEET, dtype=bool),
         )
-        self._weights_x = np.zeros(n)
-        self._weights_x[:6] = config.weight_acceleration_base
-        self._weights_x[6:nv] = config.weight_acceleration_joint
+        self.weights = np.zeros(n)  # diag(W_qdd, W_c) over x = (qdd, F)
+        self.weights[:6] = config.weight_acceleration_base
+        self.weights[6:nv] = config.weight_acceleration_joint
         wheel = [
             robot.joint_v_index(name)
             for name in robot.joint_names
             if name not in robot.actuated_joint_names
         ]
-        self._weights_x[wheel] = config.weight_acceleration_wheel
-        self._weights_x[nv:] = config.weight_force
+        self.weights[wheel] = config.weight_acceleration_wheel
+        self.weights[nv:] = config.weight_force
         self._diagonal = np.arange(n)
         self._TtW = np.zeros((n, n_act))
         self._scratch_n = np.zeros(n)
@@ -239,9 +246,9 @@ class InverseDynamicsQP:
         # Cost.
         np.multiply(p.T.T, self.config.weight_torque, out=self._TtW)
         np.matmul(self._TtW, p.T, out=p.H)
-        p.H[self._diagonal, self._diagonal] += self._weights_x
+        p.H[self._diagonal, self._diagonal] += self.weights
         np.matmul(self._TtW, p.t0, out=p.g)
-        np.multiply(self._weights_x[:nv], qdd_desired, out=self._scratch_n[:nv])
+        np.multiply(self.weights[:nv], qdd_desired, out=self._scratch_n[:nv])
         p.g[:nv] -= self._scratch_n[:nv]
         return p
 

@@ -8,8 +8,9 @@ import pytest
 
 from models.column import default_column
 from player.control.contact_dynamics import ContactDynamics
-from player.control.exceptions import InfeasibleQPError, PlayerError
+from player.control.exceptions import InfeasibleQPError
 from player.control.inverse_dynamics_qp import InverseDynamicsConfig, InverseDynamicsQP
+from player.exceptions import PlayerError
 from tests.player.control.conftest import random_standing_state
 
 FRICTION = default_column().friction
