@@ -82,11 +82,30 @@ def _line_candidate(
     lo_y: float,
     hi_y: float,
 ) -> tuple[bool, float, float]:
-    """Nearest point to k on the line g.nu = b inside the box; (found, x, y)."""
+    """Nearest point to k on the line g.nu = b inside the box; (found, x, y).
+
+    The same interval logic as :func:`_chord`, inlined: this runs on every binding tick.
+    """
+    tol = _FEASIBILITY_TOLERANCE
     shift = (b - gx * kx - gy * ky) / g2
     px, py = kx + shift * gx, ky + shift * gy  # projection of k on the line: t = 0
-    found, t_lo, t_hi = _chord(px, py, gx, gy, lo_x, hi_x, lo_y, hi_y)
-    if not found:
+    t_lo, t_hi = -1e300, 1e300
+    if gy != 0.0:  # x = px - t gy
+        t1, t2 = (px - lo_x) / gy, (px - hi_x) / gy
+        t_lo, t_hi = (t1, t2) if t1 < t2 else (t2, t1)
+    elif px < lo_x - tol or px > hi_x + tol:
+        return False, 0.0, 0.0
+    if gx != 0.0:  # y = py + t gx
+        t1, t2 = (lo_y - py) / gx, (hi_y - py) / gx
+        if t1 > t2:
+            t1, t2 = t2, t1
+        if t1 > t_lo:
+            t_lo = t1
+        if t2 < t_hi:
+            t_hi = t2
+    elif py < lo_y - tol or py > hi_y + tol:
+        return False, 0.0, 0.0
+    if t_lo > t_hi + tol:
         return False, 0.0, 0.0
     t = 0.0 if t_lo <= 0.0 <= t_hi else (t_lo if t_lo > 0.0 else t_hi)
     return True, px - t * gy, py + t * gx
@@ -137,7 +156,13 @@ def solve_planar_cbf_qp(
         relaxed_1 = b1 > tol
         use_1 = False  # 0 >= b1: either always true or relaxed to the vacuous 0 >= 0
     fallback_x, fallback_y = min(max(kx, lo_x), hi_x), min(max(ky, lo_y), hi_y)
-    if use_1:
+    if (not use_1 or b1 <= 0.0) and (not use_2 or b2 <= 0.0):
+        # inside the safe set: nu = 0 (in the box) meets both, nothing to relax
+        fallback_x = fallback_y = 0.0
+        use_1_relax = use_2_relax = False
+    else:
+        use_1_relax, use_2_relax = use_1, use_2
+    if use_1_relax:
         m1, fallback_x, fallback_y = _box_max(g1x, g1y, lo_x, hi_x, lo_y, hi_y)
         if m1 < b1 - tol:
             relaxed_1, b1 = True, m1
@@ -145,7 +170,7 @@ def solve_planar_cbf_qp(
     if use_2 and n2 <= _TINY_GRADIENT:
         relaxed_2 = b2 > tol
         use_2 = False
-    if use_2:
+    if use_2 and use_2_relax:
         if use_1:
             m2 = -1e300
             for cx, cy in ((lo_x, lo_y), (hi_x, lo_y), (hi_x, hi_y), (lo_x, hi_y)):

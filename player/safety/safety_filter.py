@@ -46,6 +46,7 @@ from player.safety.planar_qp import solve_planar_cbf_qp
 from player.safety.rim_barrier import RimBarrier
 
 _LOG = logging.getLogger(__name__)
+_new_tuple = tuple.__new__  # builds a NamedTuple without its Python-level __new__
 
 
 class SafetyFilterResult(NamedTuple):
@@ -110,6 +111,7 @@ class SafetyFilter:
         self._enable_manway, self._enable_rim = c.enable_manway, c.enable_rim
         self.manway: ManwayBarrier | None = None
         self.rim: RimBarrier | None = None
+        self._enable_1 = self._enable_2 = False
         self.set_manway_barrier(manway)
         self.set_rim_barrier(rim)
         self.solve_count = 0
@@ -143,6 +145,7 @@ class SafetyFilter:
             self._A11, self._A12 = float(manway.A[0, 0]), float(manway.A[0, 1])
             self._A22 = float(manway.A[1, 1])
             self._mx, self._my = (float(v) for v in manway.center_in_world)
+        self._refresh_switches()
 
     def set_manway_vertices(self, vertices_in_world: np.ndarray) -> None:
         """Refit h1 to four perceived manway corners [m] (4, 2), world frame."""
@@ -160,10 +163,16 @@ class SafetyFilter:
         else:
             self._tx, self._ty = (float(v) for v in rim.center_in_world)
             self._r2 = rim.radius**2
+        self._refresh_switches()
 
     def enable(self, manway: bool, rim: bool) -> None:
         """Switch each CBF on or off (the paper lifts both near the transition spot)."""
         self._enable_manway, self._enable_rim = bool(manway), bool(rim)
+        self._refresh_switches()
+
+    def _refresh_switches(self) -> None:
+        self._enable_1 = self._enable_manway and self.manway is not None
+        self._enable_2 = self._enable_rim and self.rim is not None
 
     @property
     def enabled(self) -> tuple[bool, bool]:
@@ -198,14 +207,21 @@ class SafetyFilter:
             g2x, g2y = -2.0 * ex, -2.0 * ey
         else:
             h2, g2x, g2y = math.inf, 0.0, 0.0
-        use_1 = self._enable_manway and self.manway is not None
-        use_2 = self._enable_rim and self.rim is not None
+        use_1 = self._enable_1
+        use_2 = self._enable_2
+        b1 = -self._alpha_1 * h1 if use_1 else 0.0
+        b2 = -self._alpha_2 * (h2 - self._delta_2) if use_2 else 0.0
+        # fast path: the clipped reference satisfies both conditions (the common case)
+        lo_x, hi_x, lo_y, hi_y = self._lo_x, self._hi_x, self._lo_y, self._hi_y
+        nx = lo_x if kx < lo_x else (hi_x if kx > hi_x else kx)
+        ny = lo_y if ky < lo_y else (hi_y if ky > hi_y else ky)
+        if (not use_1 or g1x * nx + g1y * ny > b1) and (not use_2 or g2x * nx + g2y * ny > b2):
+            self.solve_count += 1
+            self._was_relaxed = False
+            return _new_tuple(SafetyFilterResult, (nx, ny, h1, h2, False, False, False, False))
         nx, ny, relaxed_1, relaxed_2, active_1, active_2 = solve_planar_cbf_qp(
-            kx, ky,
-            g1x, g1y, -self._alpha_1 * h1 if use_1 else 0.0, use_1,
-            g2x, g2y, -self._alpha_2 * (h2 - self._delta_2) if use_2 else 0.0, use_2,
-            self._lo_x, self._hi_x, self._lo_y, self._hi_y,
-        )  # fmt: skip
+            kx, ky, g1x, g1y, b1, use_1, g2x, g2y, b2, use_2, lo_x, hi_x, lo_y, hi_y
+        )
         self.solve_count += 1
         if relaxed_1 or relaxed_2:
             self.manway_relaxation_count += relaxed_1
@@ -222,4 +238,6 @@ class SafetyFilter:
             self._was_relaxed = True
         else:
             self._was_relaxed = False
-        return SafetyFilterResult(nx, ny, h1, h2, active_1, active_2, relaxed_1, relaxed_2)
+        return _new_tuple(
+            SafetyFilterResult, (nx, ny, h1, h2, active_1, active_2, relaxed_1, relaxed_2)
+        )

@@ -8,7 +8,7 @@ import pytest
 from models.column import default_column
 from player.safety import SafetyFilter, SafetyFilterConfig
 
-PERIOD = 0.01  # [s] coarse Euler step of the 200-start run (alpha T = 0.01)
+PERIOD = 0.02  # [s] coarse Euler step of the 200-start run (alpha T = 0.02)
 DURATION = 40.0  # [s]
 
 

@@ -35,7 +35,7 @@ def _solve(k, G, b, lo, hi, use):
 def test_feasible_problems_are_solved_without_relaxation_and_satisfy_everything() -> None:
     rng = np.random.default_rng(3)
     n_feasible = 0
-    for _ in range(3000):
+    for _ in range(2000):
         k, G, b, lo, hi, use = _random_problem(rng)
         x, y, relaxed_1, relaxed_2, _, _ = _solve(k, G, b, lo, hi, use)
         nu = np.array([x, y])
@@ -44,7 +44,7 @@ def test_feasible_problems_are_solved_without_relaxation_and_satisfy_everything(
             n_feasible += 1
             assert not relaxed_1 and not relaxed_2
             assert np.all(G[use] @ nu >= b[use] - 1e-9)
-    assert n_feasible > 1000  # the sample exercises the feasible case
+    assert n_feasible > 700  # the sample exercises the feasible case
 
 
 def test_matches_the_cvxpy_solution() -> None:

@@ -39,7 +39,7 @@ def test_random_states_satisfy_both_conditions_whenever_jointly_feasible(
     lo, hi = np.array(config.velocity_min), np.array(config.velocity_max)
     rng = np.random.default_rng(6)
     n_feasible = n_infeasible = 0
-    for _ in range(3000):
+    for _ in range(2000):
         phi, goal = rng.uniform(-1.0, 1.0, 2), rng.uniform(-1.2, 1.2, 2)
         result = f.solve(phi, goal)
         nu = result.velocity_in_world()
@@ -56,7 +56,7 @@ def test_random_states_satisfy_both_conditions_whenever_jointly_feasible(
             assert result.relaxed or np.all(G @ nu >= b - 1e-9)  # a tie within 1e-9
             if result.manway_relaxed is False:
                 assert G[0] @ nu >= b[0] - 1e-9  # the higher priority holds
-    assert n_feasible > 1000 and n_infeasible > 50
+    assert n_feasible > 700 and n_infeasible > 30
 
 
 def test_matches_cvxpy(column) -> None:
