@@ -1,0 +1,228 @@
+r"""``QuasiStaticWalker``: one leg at a time, the body shifted over the other three first.
+
+Each tick the CBF safety filter turns the goal :math:`\xi` into a safe planar velocity
+:math:`\nu` of the filter's base point :math:`\varphi` (world x-y), which is integrated,
+:math:`\varphi \leftarrow \varphi + \nu\,dt`; :math:`h_1, h_2 \ge 0` hold for
+:math:`\varphi`. The gait cycles the legs FL -> RR -> FR -> RL (the paper's
+:math:`w_{FL} \to w_{BR} \to w_{FR} \to w_{BL}`, :data:`player.gait.SWING_ORDER`); each
+leg's turn has
+
+1. a *shift* phase (four feet in stance): the body sways by :math:`s` so that the centre
+   of mass reaches the planner's body-shift target inside the conservative support
+   triangle of the three feet that stay down;
+2. a *swing* phase: the lifted foot follows the planner's cubic to its target (Raibert
+   heuristic from :math:`\nu`, moved out of the manway box and inside the rim, reachable).
+
+The base reference handed to the whole-body controller is
+:math:`p_{base} = (\varphi + s,\ z_{tray} + z_{nominal})` at constant yaw. Once the goal is
+reached and the feet are under the body, the walker stops stepping and centres the body.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from models.column import ColumnGeometry
+from models.robot_model import RobotModel
+from player.control import WholeBodyReference
+from player.gait import FootstepPlan, FootstepPlanner, FootstepPlannerConfig
+from player.messages import RobotState
+from player.safety import SafetyFilter, SafetyFilterResult
+
+
+@dataclass(frozen=True, slots=True)
+class WalkerConfig:
+    """Posture and stopping rule of the quasi-static gait (timing is the planner's)."""
+
+    base_height: float = 0.27  # [m] trunk origin above the plate's top surface
+    arrival_speed: float = 0.005  # [m/s] below this filtered speed the goal counts as reached
+    settled_foot_error: float = 0.06  # [m] feet this close to nominal: stop stepping
+    max_sway: float = 0.05  # [m] if the body would sway further from phi, phi waits
+    planner: FootstepPlannerConfig = FootstepPlannerConfig()
+
+
+def _smoothstep(x: float) -> tuple[float, float]:
+    """Blend 3x^2 - 2x^3 on [0, 1] and its derivative."""
+    x = min(max(x, 0.0), 1.0)
+    return x * x * (3.0 - 2.0 * x), 6.0 * x * (1.0 - x)
+
+
+class QuasiStaticWalker:
+    """Walks the robot on tray ``tray_index`` toward a goal, safely.
+
+    Args:
+        robot: the robot model.
+        column: the column (tray height, rim and manway for the planner).
+        tray_index: the tray walked on.
+        safety_filter: the CBF filter of that tray.
+        config: gait settings.
+
+    Attributes:
+        phi: [m] (2,) the filter's base point, world x-y.
+        sway: [m] (2,) body offset from phi.
+        footholds: [m] (4, 3) foot-sphere centres of the stance feet (FL, FR, RL, RR).
+        stance: (4,) which feet are down.
+        last_filter: the safety filter's result of the last tick.
+        last_plan: the footstep plan of the current leg turn (None while standing).
+    """
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        column: ColumnGeometry,
+        tray_index: int,
+        safety_filter: SafetyFilter,
+        config: WalkerConfig = WalkerConfig(),
+    ) -> None:
+        self.robot = robot
+        self.filter = safety_filter
+        self.config = config
+        self.planner = FootstepPlanner.from_column(column, tray_index, config.planner)
+        self.shift_duration = config.planner.shift_duration  # [s]
+        self.swing_duration = config.planner.swing_duration  # [s]
+        self.plate_height = column.trays[tray_index].height  # [m]
+        self.dt = 0.0
+        self._data = robot.model.createData()
+        self._foot_ids = [robot.frame_id(f) for f in robot.foot_frames]
+        self.phi = np.zeros(2)
+        self.sway = np.zeros(2)
+        self.yaw = 0.0
+        self.footholds = np.zeros((4, 3))
+        self.stance = np.ones(4, dtype=bool)
+        self.last_filter: SafetyFilterResult | None = None
+        self.last_plan: FootstepPlan | None = None
+        self._phase_start = 0.0
+        self._swinging = False
+        self._sway_start = np.zeros(2)
+        self._sway_target = np.zeros(2)
+        self._com_offset = np.zeros(2)  # [m] CoM minus base origin, world x-y
+        self._base3 = np.zeros(3)
+        self._waiting = False
+
+    # -------------------------------------------------------------------------- set-up
+    def start(self, state: RobotState, dt: float) -> None:
+        """Take the measured footholds and base position as the walk's starting point."""
+        self.dt = dt
+        model, data = self.robot.model, self._data
+        pin.framesForwardKinematics(model, data, state.q)
+        for k, frame in enumerate(self._foot_ids):
+            self.footholds[k] = data.oMf[frame].translation
+        com = pin.centerOfMass(model, data, state.q)
+        self._com_offset[:] = com[:2] - state.q[:2]
+        self.phi[:] = state.q[:2]
+        self.sway[:] = 0.0
+        rotation = pin.Quaternion(state.q[3:7]).toRotationMatrix()
+        self.yaw = math.atan2(rotation[1, 0], rotation[0, 0])
+        self.last_filter = None
+        self._begin_shift(state.time)
+
+    def nominal_footholds(self) -> np.ndarray:
+        """[m] (4, 2) where the feet stand, under the thighs, for the base at phi."""
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        nominal = np.array(
+            [self.planner.reach.geometry.nominal_foot_in_base(i)[:2] for i in range(4)]
+        )
+        return self.phi + nominal @ np.array([[c, s], [-s, c]])
+
+    def _begin_shift(self, time: float) -> None:
+        self._swinging = False
+        self._phase_start = time
+        self.stance[:] = True
+        self._sway_start[:] = self.sway
+        nu = self._last_velocity()
+        if self._settled(nu):
+            self._waiting = False
+            self.last_plan = None
+            self._sway_target[:] = 0.0
+            return
+        self._base3[:2] = self.phi
+        self._base3[2] = self.plate_height + self.config.base_height
+        plan = self.planner.next_footstep(self.footholds, self._base3, self.yaw, nu)
+        self.last_plan = plan
+        phi_at_swing = self.phi + nu * self.shift_duration
+        self._sway_target[:] = plan.body_shift_target_in_world - self._com_offset - phi_at_swing
+        self._waiting = bool(np.hypot(*self._sway_target) > self.config.max_sway)
+        if self._waiting:
+            self._sway_target[:] = plan.body_shift_target_in_world - self._com_offset - self.phi
+
+    def _settled(self, nu: np.ndarray) -> bool:
+        """Goal reached (filtered speed ~0) and every foot near its nominal foothold."""
+        if math.hypot(nu[0], nu[1]) > self.config.arrival_speed:
+            return False
+        error = np.linalg.norm(self.nominal_footholds() - self.footholds[:, :2], axis=1)
+        return bool(np.all(error < self.config.settled_foot_error))
+
+    @property
+    def standing(self) -> bool:
+        """Whether the walker has stopped stepping and centred the body over its feet."""
+        return self.last_plan is None and float(np.abs(self.sway).max()) < 1e-4
+
+    def _last_velocity(self) -> np.ndarray:
+        if self.last_filter is None:
+            return np.zeros(2)
+        return np.array((self.last_filter.velocity_x, self.last_filter.velocity_y))
+
+    # --------------------------------------------------------------------------- each tick
+    def update(self, state: RobotState, goal_in_world: np.ndarray) -> WholeBodyReference:
+        """Advance the gait by one tick and return the whole-body reference."""
+        time = state.time
+        result = self.filter.solve(self.phi, goal_in_world)
+        self.last_filter = result
+        nu_x, nu_y = result.velocity_x, result.velocity_y
+        if self._waiting:
+            nu_x = nu_y = 0.0  # the feet lag behind phi: let them catch up first
+        self.phi[0] += nu_x * self.dt
+        self.phi[1] += nu_y * self.dt
+
+        elapsed = time - self._phase_start
+        plan = self.last_plan
+        if not self._swinging and elapsed >= self.shift_duration:
+            if plan is None:
+                self._begin_shift(time)  # standing: look again whether to step
+            else:
+                self._swinging = True
+                self._phase_start = time
+                self.stance[plan.leg_index] = False
+            elapsed = 0.0
+        elif self._swinging and elapsed >= self.swing_duration:
+            self.footholds[plan.leg_index] = plan.target_foot_in_world
+            self._begin_shift(time)
+            elapsed = 0.0
+        plan = self.last_plan
+
+        sway_rate = np.zeros(2)
+        if self._swinging:
+            self.sway[:] = self._sway_target
+        else:
+            blend, rate = _smoothstep(elapsed / self.shift_duration)
+            delta = self._sway_target - self._sway_start
+            self.sway[:] = self._sway_start + blend * delta
+            sway_rate = rate / self.shift_duration * delta
+
+        feet = self.footholds.copy()
+        feet_velocity = np.zeros((4, 3))
+        feet_acceleration = np.zeros((4, 3))
+        if self._swinging:
+            leg = plan.leg_index
+            p, v, a = plan.swing.sample(elapsed)
+            feet[leg], feet_velocity[leg], feet_acceleration[leg] = p, v, a
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        return WholeBodyReference(
+            position_base_in_world=np.array(
+                [
+                    self.phi[0] + self.sway[0],
+                    self.phi[1] + self.sway[1],
+                    self.plate_height + self.config.base_height,
+                ]
+            ),
+            rotation_base_to_world=np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]),
+            stance=self.stance.copy(),
+            position_feet_in_world=feet,
+            velocity_feet_in_world=feet_velocity,
+            acceleration_feet_in_world=feet_acceleration,
+            velocity_base_in_world=np.array([nu_x + sway_rate[0], nu_y + sway_rate[1], 0.0]),
+        )

@@ -1,0 +1,85 @@
+"""Closed loop in MuJoCo: walk the top tray past the manway to the transition-ready spot.
+
+The whole locomotion stack runs at 1 kHz: CBF filter -> footstep planner -> IK ->
+inverse-dynamics QP -> joint impedance -> MuJoCo.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from models.column import default_column
+from models.robot_model import RobotModel
+from player.control import WholeBodyController
+from player.locomotion import QuasiStaticWalker
+from player.mujoco_backend import MujocoBackend
+from player.safety import SafetyFilter, SafetyFilterConfig
+
+WAYPOINT_TOLERANCE = 0.05  # [m]
+MANWAY_BUFFER = 0.05  # [m] footholds stay this far outside the manway box
+TIME_PER_WAYPOINT = 60.0  # [s] simulated time allowed for each leg of the route
+
+
+def waypoints(column):
+    """Inspection waypoints on tray 0 (world x-y [m]): the west side, beside the manway's
+    long side, back round to the south-west, then the transition-ready spot facing it."""
+    hole = column.manway_center_in_world(0)[:2]
+    return [
+        np.array([-0.30, 0.35]),
+        hole + np.array([0.0, 0.57]),
+        np.array([-0.35, -0.30]),
+        np.array([-0.30, 0.00]),
+    ]
+
+
+def roll_pitch(quat_xyzw):
+    x, y, z, w = quat_xyzw
+    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
+    return roll, pitch
+
+
+@pytest.mark.slow
+def test_walks_waypoints_safely():
+    column = default_column()
+    robot = RobotModel()
+    backend = MujocoBackend(column, robot)
+    state = backend.reset()
+    safety = SafetyFilter.from_column(
+        column, 0, SafetyFilterConfig(velocity_min=(-0.03, -0.03), velocity_max=(0.03, 0.03))
+    )
+    walker = QuasiStaticWalker(robot, column, 0, safety)
+    controller = WholeBodyController(robot, friction=column.friction, dt=backend.dt)
+    controller.reset(state)
+    walker.start(state, backend.dt)
+
+    errors, footholds = [], []
+    worst_h1 = worst_h2 = math.inf
+    worst_tilt = 0.0
+    max_tau_ratio = 0.0
+    plan = None
+    for goal in waypoints(column):
+        for _ in range(int(TIME_PER_WAYPOINT / backend.dt)):
+            reference = walker.update(state, goal)
+            worst_h1 = min(worst_h1, walker.last_filter.h1)
+            worst_h2 = min(worst_h2, walker.last_filter.h2)
+            if walker.last_plan is not None and walker.last_plan is not plan:
+                plan = walker.last_plan
+                footholds.append(plan.target_foot_in_world[:2].copy())
+            tau = controller.compute(state, reference)
+            max_tau_ratio = max(max_tau_ratio, float(np.max(np.abs(tau) / robot.tau_max)))
+            state = backend.step(tau)
+            assert state.q[2] - column.trays[0].height > 0.2, "the base fell"
+            worst_tilt = max(worst_tilt, *map(abs, roll_pitch(state.q[3:7])))
+            if walker.standing and np.linalg.norm(walker.phi - goal) < 0.005:
+                break
+        errors.append(float(np.linalg.norm(state.q[:2] - goal)))
+
+    assert max(errors) < WAYPOINT_TOLERANCE, errors
+    assert worst_h1 >= 0.0 and worst_h2 >= 0.0, (worst_h1, worst_h2)
+    assert worst_tilt < 0.2
+    assert max_tau_ratio <= 1.0 + 1e-9
+    assert len(footholds) > 20
+    for xy in footholds:
+        assert column.is_on_plate(0, xy, margin=MANWAY_BUFFER - 1e-6), xy
