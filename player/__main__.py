@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -12,29 +13,70 @@ from models.column import DEFAULT_COLUMN_FILE, load_column
 from models.robot_model import RobotModel
 
 
-def _stand_demo(column_file: str, seconds: float) -> int:
+def _walk_route(column_file: str, log_path: str, time_per_waypoint: float) -> int:
+    from player.control import InfeasibleQPError, WholeBodyController
+    from player.locomotion import QuasiStaticWalker
+    from player.locomotion.route import default_route
+    from player.logging import McapLogger
     from player.mujoco_backend import MujocoBackend
-    from player.stand_controller import StandController
+    from player.safety import SafetyFilter, SafetyFilterConfig
 
     column = load_column(column_file)
     robot = RobotModel()
     backend = MujocoBackend(column, robot)
     state = backend.reset()
-    controller = StandController(robot, state.q.copy())
-    z0 = state.q[2]
+    safety = SafetyFilter.from_column(
+        column, 0, SafetyFilterConfig(velocity_min=(-0.03, -0.03), velocity_max=(0.03, 0.03))
+    )
+    walker = QuasiStaticWalker(robot, column, 0, safety)
+    controller = WholeBodyController(robot, friction=column.friction, dt=backend.dt)
+    controller.reset(state)
+    walker.start(state, backend.dt)
+    route = default_route(column, 0)
     start = time.perf_counter()
-    steps = int(round(seconds / backend.dt))
-    for k in range(steps):
-        state = backend.step(controller.torques(state.q, state.v))
-        if (k + 1) % int(round(1.0 / backend.dt)) == 0:
-            print(f"  t = {state.time:4.1f} s  base height {state.q[2]:.4f} m", flush=True)
+    with McapLogger(log_path) as log:
+        log.event(state.time, "start", column=column.source)
+        for index, goal in enumerate(route):
+            name = "transition-ready spot" if index == len(route) - 1 else f"waypoint {index + 1}"
+            log.event(state.time, "goal", name=name, goal=goal)
+            print(f"-> {name} at ({goal[0]:+.3f}, {goal[1]:+.3f}) m", flush=True)
+            for _ in range(int(time_per_waypoint / backend.dt)):
+                reference = walker.update(state, goal)
+                try:
+                    tau = controller.compute(state, reference)
+                except InfeasibleQPError as error:
+                    log.event(state.time, "fault", text_detail=str(error))
+                    print(f"FAULT: {error}; damping the joints", flush=True)
+                    for _ in range(int(1.0 / backend.dt)):
+                        state = backend.damp()
+                    return 1
+                state = backend.step(tau)
+                f = walker.last_filter
+                log.log_sample(
+                    "/state",
+                    state.time,
+                    q=state.q,
+                    v=state.v,
+                    tau=tau,
+                    phi=walker.phi,
+                    h1=f.h1,
+                    h2=f.h2,
+                )
+                if walker.standing and np.linalg.norm(walker.phi - goal) < 0.005:
+                    break
+            error = float(np.linalg.norm(state.q[:2] - goal))
+            print(
+                f"   reached in {state.time:6.1f} s sim: base {1000 * error:.0f} mm from "
+                f"the goal, h1 = {walker.last_filter.h1:.3f}, h2 = {walker.last_filter.h2:.3f}",
+                flush=True,
+            )
+        log.event(state.time, "done")
     wall = time.perf_counter() - start
     x, y, z, w = state.q[3:7]
     roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    pitch = math.asin(float(np.clip(2 * (w * y - z * x), -1.0, 1.0)))
     print(
-        f"stood {seconds:.1f} s simulated in {wall:.2f} s wall: height drift "
-        f"{1000 * (state.q[2] - z0):+.1f} mm, roll {roll:+.4f} rad, pitch {pitch:+.4f} rad"
+        f"walked {state.time:.1f} s simulated in {wall:.1f} s wall; final roll "
+        f"{roll:+.3f} rad; log: {log_path}"
     )
     return 0
 
@@ -44,15 +86,25 @@ def main(argv: list[str] | None = None) -> int:
     commands = parser.add_subparsers(dest="command", required=True)
     mission = commands.add_parser("mission", help="play the default inspection mission")
     mission.add_argument("--column", default=str(DEFAULT_COLUMN_FILE), help="column TOML file")
-    mission.add_argument("--seconds", type=float, default=5.0, help="simulated time [s]")
+    mission.add_argument(
+        "--log", default=str(Path("logs") / "mission.mcap"), help="MCAP log file to write"
+    )
+    mission.add_argument(
+        "--time-per-waypoint",
+        type=float,
+        default=60.0,
+        help="simulated time allowed per waypoint [s]",
+    )
     args = parser.parse_args(argv)
     print(
-        "PLACEHOLDER: the mission state machine has not landed yet; this runs the standing "
-        "demo: the robot stands on the top tray in MuJoCo under the joint PD stand "
-        "controller.",
+        "PLACEHOLDER: the full mission state machine (search, transitions between trays) "
+        "has not landed yet. This plays its locomotion part in MuJoCo: the robot walks "
+        "the top tray's inspection route around the manway under the CBF safety filter, "
+        "footstep replanning and the whole-body controller, to the transition-ready "
+        "spot.",
         flush=True,
     )
-    return _stand_demo(args.column, args.seconds)
+    return _walk_route(args.column, args.log, args.time_per_waypoint)
 
 
 if __name__ == "__main__":

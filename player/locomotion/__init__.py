@@ -1,6 +1,7 @@
 """Locomotion on one tray: the quasi-static walker that ties the safety filter, the
 footstep planner and the whole-body controller together (paper sec. III-A to III-C)."""
 
+from player.locomotion.route import default_route
 from player.locomotion.walker import QuasiStaticWalker, WalkerConfig
 
-__all__ = ["QuasiStaticWalker", "WalkerConfig"]
+__all__ = ["QuasiStaticWalker", "WalkerConfig", "default_route"]

@@ -13,24 +13,13 @@ from models.column import default_column
 from models.robot_model import RobotModel
 from player.control import WholeBodyController
 from player.locomotion import QuasiStaticWalker
+from player.locomotion.route import default_route
 from player.mujoco_backend import MujocoBackend
 from player.safety import SafetyFilter, SafetyFilterConfig
 
 WAYPOINT_TOLERANCE = 0.05  # [m]
 MANWAY_BUFFER = 0.05  # [m] footholds stay this far outside the manway box
 TIME_PER_WAYPOINT = 60.0  # [s] simulated time allowed for each leg of the route
-
-
-def waypoints(column):
-    """Inspection waypoints on tray 0 (world x-y [m]): the west side, beside the manway's
-    long side, back round to the south-west, then the transition-ready spot facing it."""
-    hole = column.manway_center_in_world(0)[:2]
-    return [
-        np.array([-0.30, 0.35]),
-        hole + np.array([0.0, 0.57]),
-        np.array([-0.35, -0.30]),
-        np.array([-0.30, 0.00]),
-    ]
 
 
 def roll_pitch(quat_xyzw):
@@ -59,7 +48,7 @@ def test_walks_waypoints_safely():
     worst_tilt = 0.0
     max_tau_ratio = 0.0
     plan = None
-    for goal in waypoints(column):
+    for goal in default_route(column, 0):
         for _ in range(int(TIME_PER_WAYPOINT / backend.dt)):
             reference = walker.update(state, goal)
             worst_h1 = min(worst_h1, walker.last_filter.h1)
