@@ -7,8 +7,10 @@ import pytest
 from models.column import default_column
 from models.robot_model import RobotModel
 from player.control.contact_dynamics import ContactDynamics
+from player.control.exceptions import InfeasibleQPError
+from player.control.inverse_dynamics_qp import InverseDynamicsConfig
 from player.control.reference import WholeBodyReference
-from player.control.whole_body_controller import WholeBodyController
+from player.control.whole_body_controller import WholeBodyController, WholeBodyControllerConfig
 from player.mujoco_backend import MujocoBackend
 
 SETTLE = 0.3  # [s] holding the initial pose before moving
@@ -180,3 +182,24 @@ def test_lifts_a_foot_on_a_three_foot_stance(setup):
     assert worst_error < 0.01, f"base strayed {worst_error:.4f} m from its reference"
     assert worst_ratio < 1.0, "a motor saturated"
     np.testing.assert_allclose(terms.position_feet_in_world, feet0, atol=0.01)
+
+
+def test_an_infeasible_tick_raises_instead_of_returning_torques(backend):
+    """Demanding 400 N on every foot exceeds the motors: compute raises, carrying the QP."""
+    robot = backend.robot
+    state = backend.reset()
+    config = WholeBodyControllerConfig(
+        qp=InverseDynamicsConfig(force_normal_min=400.0, force_normal_max=500.0)
+    )
+    controller = WholeBodyController(robot, backend.column.friction, backend.dt, config)
+    terms = ContactDynamics(robot)
+    terms.update(state.q, state.v)
+    reference = WholeBodyReference(
+        position_base_in_world=state.q[:3],
+        rotation_base_to_world=level_rotation(state.q[3:7]),
+        stance=np.ones(4, dtype=bool),
+        position_feet_in_world=terms.position_feet_in_world.copy(),
+    )
+    with pytest.raises(InfeasibleQPError) as caught:
+        controller.compute(state, reference)
+    assert caught.value.problem.stance.all()
