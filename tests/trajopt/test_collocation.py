@@ -1,0 +1,147 @@
+"""The pieces of the collocation NLP, checked against pinocchio and finite differences."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import casadi as cs
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from models import RobotModel, default_column
+from models.robot_description import FOOT_FRAMES, FOOT_RADIUS, WHEEL_RADIUS
+from trajopt.collision_spheres import COLLISION_SPHERES
+from trajopt.exceptions import ScheduleError, TrajoptError
+from trajopt.knot_functions import CONTACTS, KnotFunctions
+from trajopt.scene import ManwayScene, squared_distance_to_box, upper_plate_boxes
+from trajopt.schedule import Phase
+
+RNG = np.random.default_rng(3)
+N_STATES = 10
+
+
+@pytest.fixture(scope="module")
+def robot() -> RobotModel:
+    return RobotModel()
+
+
+@pytest.fixture(scope="module")
+def knots(robot: RobotModel) -> KnotFunctions:
+    return KnotFunctions(robot)
+
+
+def random_state(robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
+    q = pin.randomConfiguration(robot.model, -np.ones(robot.nq), np.ones(robot.nq))
+    q[robot.joint_q_index("arm_wheel_joint")] = RNG.uniform(-3, 3)
+    return q, RNG.normal(size=robot.nv)
+
+
+def contact_jacobians(robot: RobotModel, q: np.ndarray) -> list[np.ndarray]:
+    """J_c (3, nv) of the five contact points, from pinocchio."""
+    data = robot.model.createData()
+    pin.computeJointJacobians(robot.model, data, q)
+    pin.updateFramePlacements(robot.model, data)
+    skew_ez = pin.skew(np.array([0.0, 0.0, 1.0]))
+    out = []
+    for frame, radius in [(f, FOOT_RADIUS) for f in FOOT_FRAMES] + [("arm_wheel", WHEEL_RADIUS)]:
+        J = pin.getFrameJacobian(robot.model, data, robot.frame_id(frame), pin.LOCAL_WORLD_ALIGNED)
+        out.append(J[:3] + radius * skew_ez @ J[3:])
+    return out
+
+
+def test_dynamics_residual_matches_pinocchio(robot: RobotModel, knots: KnotFunctions) -> None:
+    data = robot.model.createData()
+    for _ in range(N_STATES):
+        q, v = random_state(robot)
+        a = RNG.normal(size=robot.nv)
+        tau = RNG.normal(size=knots.na) * 5
+        f = RNG.normal(size=(3, len(CONTACTS))) * 20
+        expected = pin.rnea(robot.model, data, q, v, a) - robot.selection.T @ tau
+        for c, Jc in enumerate(contact_jacobians(robot, q)):
+            expected -= Jc.T @ f[:, c]
+        got = np.asarray(knots.dynamics_residual(q, v, a, tau, f)).ravel()
+        np.testing.assert_allclose(got, expected, atol=1e-8)
+
+
+def test_contact_velocity_is_material_point_derivative(
+    robot: RobotModel, knots: KnotFunctions
+) -> None:
+    """Pdot equals the finite difference of the contact point carried by its body."""
+    eps = 1e-6
+    data = robot.model.createData()
+    frames = [*FOOT_FRAMES, "arm_wheel"]
+    for _ in range(N_STATES):
+        q, v = random_state(robot)
+        P, Pdot = (np.asarray(x) for x in knots.contact_points(q, v))
+        q1 = pin.integrate(robot.model, q, eps * v)
+        for c, frame in enumerate(frames):
+            pin.framesForwardKinematics(robot.model, data, q)
+            before = data.oMf[robot.frame_id(frame)].copy()
+            offset_in_body = before.rotation.T @ (P[:, c] - before.translation)
+            pin.framesForwardKinematics(robot.model, data, q1)
+            moved = data.oMf[robot.frame_id(frame)].act(offset_in_body)
+            np.testing.assert_allclose((moved - P[:, c]) / eps, Pdot[:, c], atol=1e-4)
+
+
+def test_collision_clearances_match_numpy(robot: RobotModel, knots: KnotFunctions) -> None:
+    scene = ManwayScene()
+    data = robot.model.createData()
+    boxes = [
+        (np.asarray(c).ravel(), np.asarray(h).ravel())
+        for c, h in upper_plate_boxes(cs.DM(scene.as_vector()))
+    ]
+    margin = 0.01
+    for _ in range(3):
+        q, _ = random_state(robot)
+        got = np.asarray(knots.collision(q, scene.as_vector(), margin))
+        pin.framesForwardKinematics(robot.model, data, q)
+        for i, sphere in enumerate(COLLISION_SPHERES):
+            centre = data.oMf[robot.frame_id(sphere.frame)].act(np.array(sphere.offset))
+            clear = sphere.radius + margin
+            for b, (c, h) in enumerate(boxes):
+                excess = np.maximum(np.abs(centre - c) - h, 0.0)
+                assert got[i, b] == pytest.approx(excess @ excess - clear**2, abs=1e-12)
+            assert got[i, 4] == pytest.approx(centre[2] + scene.spacing - clear, abs=1e-12)
+
+
+def test_box_distance_is_zero_inside_and_euclidean_outside() -> None:
+    centre, half = cs.DM([0.0, 0.0, 0.0]), cs.DM([1.0, 2.0, 0.5])
+    assert float(squared_distance_to_box(cs.DM([0.5, -1.0, 0.2]), centre, half)) == 0.0
+    assert float(squared_distance_to_box(cs.DM([4.0, 6.0, 0.5]), centre, half)) == pytest.approx(
+        9.0 + 16.0
+    )
+
+
+def test_default_column_landing_region_is_solid() -> None:
+    ManwayScene.from_column(default_column()).check_column(default_column(), 0)
+
+
+def test_lower_manway_in_landing_region_is_refused() -> None:
+    column = default_column()
+    trays = list(column.trays)
+    trays[1] = dataclasses.replace(trays[1], manway=trays[0].manway)  # right below the upper one
+    bad = dataclasses.replace(column, trays=tuple(trays))
+    with pytest.raises(TrajoptError, match="tray 1"):
+        ManwayScene.from_column(bad).check_column(bad, 0)
+
+
+def test_phase_validation_names_the_problem() -> None:
+    with pytest.raises(ScheduleError, match="unknown foot"):
+        Phase("p", {"XX_foot": "upper"}, True)
+    with pytest.raises(ScheduleError, match="support polygon"):
+        Phase("p", {"FL_foot": "upper"}, True)
+    with pytest.raises(ScheduleError, match="unknown plate"):
+        Phase("p", {f: "middle" for f in FOOT_FRAMES})
+
+
+def test_polygon_order_is_counter_clockwise(knots: KnotFunctions, robot: RobotModel) -> None:
+    q = robot.standing_configuration()
+    q[robot.joint_q_index("arm_pitch_joint")] = 0.0  # boom ahead: the wheel ahead of the feet
+    q[robot.joint_q_index("arm_wrist_joint")] = 0.0
+    P = knots.contact_points_numeric(q)
+    phase = Phase("all", {f: "upper" for f in FOOT_FRAMES}, True)
+    corners = np.array([P[:2, CONTACTS.index(c)] for c in phase.polygon])
+    x, y = corners[:, 0], corners[:, 1]
+    signed_area = 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)
+    assert signed_area > 0.0

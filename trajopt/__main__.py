@@ -1,0 +1,54 @@
+"""``python -m trajopt build|view``: regenerate the transition library, or animate one.
+
+python -m trajopt build [--only NAME] [--column FILE] [--out DIR] [--coarse]
+python -m trajopt view NAME [--column FILE] [--dir DIR] [--loops N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from models.column import DEFAULT_COLUMN_FILE, load_column
+
+COARSE_RESOLUTION = 0.5  # [-] factor on each phase's intervals with --coarse
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m trajopt", description=__doc__)
+    commands = parser.add_subparsers(dest="command", required=True)
+    build = commands.add_parser("build", help="solve the transitions and write the library")
+    build.add_argument("--only", default=None, help="solve only this trajectory (down, up)")
+    build.add_argument("--column", default=str(DEFAULT_COLUMN_FILE), help="column TOML file")
+    build.add_argument("--out", default=None, help="output directory (default: the library)")
+    build.add_argument("--coarse", action="store_true", help="half the collocation intervals")
+    view = commands.add_parser("view", help="animate a library trajectory in Meshcat")
+    view.add_argument("name")
+    view.add_argument("--column", default=str(DEFAULT_COLUMN_FILE), help="column TOML file")
+    view.add_argument("--dir", default=None, help="library directory (default: the library)")
+    view.add_argument("--loops", type=int, default=1000, help="times to play it")
+    args = parser.parse_args(argv)
+    column = load_column(args.column)
+
+    if args.command == "view":
+        from trajopt.viewer import play  # Meshcat is loaded only when asked
+
+        play(args.name, column, loops=args.loops, directory=args.dir)
+        return 0
+
+    import library
+    from trajopt.build import build_library, format_table
+    from trajopt.pipeline import PipelineConfig
+
+    out = Path(args.out) if args.out else library.DATA_DIR
+    config = PipelineConfig(resolution=COARSE_RESOLUTION if args.coarse else 1.0)
+    tic = time.perf_counter()
+    rows, _ = build_library(column, out, only=args.only, config=config)
+    print(format_table(rows))
+    print(f"total {time.perf_counter() - tic:.1f} s")
+    return 0 if all(r.written for r in rows) else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

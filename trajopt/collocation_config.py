@@ -1,0 +1,45 @@
+"""``CollocationConfig``: the tuned numbers of the transition NLP, with their units."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True, slots=True)
+class CollocationConfig:
+    """Constraint margins, bounds and cost weights of :func:`build_transition_problem`.
+
+    Attributes:
+        friction: [-] Coulomb coefficient mu; the NLP uses the inscribed pyramid
+            ``|f_x|, |f_y| <= mu / sqrt(2) f_z``.
+        normal_force_max: [N] upper bound on each contact's normal force (scaling only).
+        com_margin: [m] distance the CoM keeps inside every support-polygon edge.
+        collision_margin: [m] clearance of every collision sphere from the plates.
+        edge_margin: [m] distance of upper-plate stance points behind the hole's edge.
+        axle_tilt_max: [-] bound on |world z of the wheel axle| (axle kept horizontal).
+        fork_tilt_max: [-] the fork's x axis keeps ``z <= -fork_tilt_max`` (points down).
+        base_speed_max: [m/s] bound on each base linear velocity component.
+        base_rate_max: [rad/s] bound on each base angular velocity component.
+        weight_torque: [-] weight of sum h ||tau / tau_max||^2.
+        weight_force: [-] weight of sum h ||f / (m g)||^2.
+        weight_acceleration: [s^4 / m^2] weight of sum h ||a||^2.
+        weight_smoothness: [-] weight of sum ||(tau_k+1 - tau_k) / tau_max||^2.
+        weight_posture: [-] weight of the final legs' distance to the nominal stance [rad^-2].
+        weight_duration: [1/s] weight of the total duration.
+    """
+
+    friction: float = 0.4
+    normal_force_max: float = 400.0
+    com_margin: float = 0.02
+    collision_margin: float = 0.01
+    edge_margin: float = 0.03
+    axle_tilt_max: float = 0.05
+    fork_tilt_max: float = 0.5
+    base_speed_max: float = 1.0
+    base_rate_max: float = 2.0
+    weight_torque: float = 1.0
+    weight_force: float = 0.1
+    weight_acceleration: float = 1e-3
+    weight_smoothness: float = 1.0
+    weight_posture: float = 1.0
+    weight_duration: float = 0.01

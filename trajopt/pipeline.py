@@ -1,0 +1,147 @@
+"""Solve the transitions from scratch: keyframes, then the dynamic NLP, *down* then *up*.
+
+*down*: a quasi-static keyframe problem (the same constraints with v = a = 0, one or two
+intervals per phase) is solved from the transition-ready pose repeated; its keyframes,
+resampled on the manifold, seed the trapezoidal collocation NLP. *up* starts where *down*
+ends and ends in the ready pose; it is seeded with *down* played backwards (q reversed,
+v negated, the schedule reversed), which satisfies every kinematic constraint already.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from models import RobotModel
+from trajopt.collocation import build_transition_problem
+from trajopt.collocation_config import CollocationConfig
+from trajopt.guess import constant_guess, resample
+from trajopt.knot_functions import KnotFunctions
+from trajopt.scene import ManwayScene
+from trajopt.schedule import Phase, reversed_schedule
+from trajopt.solution import TransitionGuess, TransitionSolution
+from trajopt.solve import SolverConfig, solve_problem
+from trajopt.transitions import TransitionSpec, coarse, ready_configuration
+
+
+@dataclass(frozen=True, slots=True)
+class PipelineConfig:
+    """Resolution and solver settings of a library build.
+
+    Attributes:
+        resolution: [-] factor on each phase's ``n_intervals`` (1 = full, 0.5 = coarse).
+        collocation: constraint margins and cost weights.
+        solver: IPOPT options.
+    """
+
+    resolution: float = 1.0
+    collocation: CollocationConfig = field(default_factory=CollocationConfig)
+    solver: SolverConfig = field(default_factory=SolverConfig)
+
+
+def keyframe_phases(phases: tuple[Phase, ...]) -> tuple[Phase, ...]:
+    """One interval per phase, two for the swing phases (a mid-swing keyframe)."""
+    return tuple(p.with_intervals(2 if len(p.active) < 5 and p.wheel else 1) for p in phases)
+
+
+def time_reversed(guess: TransitionGuess) -> TransitionGuess:
+    """The same motion played backwards (per-phase arrays and phase order reversed)."""
+    return TransitionGuess(
+        q=guess.q[::-1].copy(),
+        v=-guess.v[::-1],
+        accelerations=tuple(a[::-1].copy() for a in reversed(guess.accelerations)),
+        torques=tuple(t[::-1].copy() for t in reversed(guess.torques)),
+        forces=tuple(f[::-1].copy() for f in reversed(guess.forces)),
+        durations=guess.durations[::-1].copy(),
+    )
+
+
+def solve_keyframes(
+    robot: RobotModel,
+    knots: KnotFunctions,
+    scene: ManwayScene,
+    spec: TransitionSpec,
+    config: PipelineConfig,
+    q_start: np.ndarray,
+) -> TransitionSolution:
+    """Quasi-static keyframes of every phase at once, from ``q_start`` held at every knot."""
+    key_phases = keyframe_phases(spec.phases)
+    problem = build_transition_problem(
+        robot,
+        knots,
+        key_phases,
+        scene,
+        config.collocation,
+        spec.end_mode,
+        static=True,
+        start_mode=spec.start_mode,
+    )
+    return solve_problem(
+        problem,
+        knots,
+        constant_guess(knots, key_phases, q_start),
+        q_start,
+        label=f"{spec.name}: keyframes",
+        config=config.solver,
+    )
+
+
+def solve_down(
+    robot: RobotModel,
+    knots: KnotFunctions,
+    scene: ManwayScene,
+    spec: TransitionSpec,
+    config: PipelineConfig,
+) -> tuple[TransitionSolution, TransitionSolution]:
+    """(keyframe solution, dynamic solution) of *down* from scratch."""
+    q_start = ready_configuration(robot, scene)
+    key_phases = keyframe_phases(spec.phases)
+    keyframes = solve_keyframes(robot, knots, scene, spec, config, q_start)
+    phases = coarse(spec.phases, config.resolution)
+    guess = resample(knots, key_phases, keyframes.knots, phases, has_velocity=False)
+    problem = build_transition_problem(
+        robot, knots, phases, scene, config.collocation, spec.end_mode, start_mode=spec.start_mode
+    )
+    solution = solve_problem(
+        problem, knots, guess, q_start, label=f"{spec.name}: collocation", config=config.solver
+    )
+    return keyframes, solution
+
+
+def solve_up(
+    robot: RobotModel,
+    knots: KnotFunctions,
+    scene: ManwayScene,
+    spec: TransitionSpec,
+    down: TransitionSolution,
+    config: PipelineConfig,
+) -> TransitionSolution:
+    """*up* from the end of ``down`` back to the ready pose, seeded by ``down`` reversed."""
+    phases = reversed_schedule(down.phases)
+    if tuple(p.active for p in phases) != tuple(p.active for p in spec.phases):
+        raise ValueError(f"{spec.name}: schedule is not the reverse of the down schedule")
+    phases = tuple(
+        replace(p, duration=s.duration) for p, s in zip(phases, spec.phases, strict=True)
+    )
+    problem = build_transition_problem(
+        robot, knots, phases, scene, config.collocation, spec.end_mode
+    )
+    q_start, q_end = down.q[-1].copy(), down.q[0].copy()
+    return solve_problem(
+        problem,
+        knots,
+        time_reversed(down.knots),
+        q_start,
+        q_end,
+        label=f"{spec.name}: collocation",
+        config=config.solver,
+    )
+
+
+def pose_summary(q: np.ndarray) -> str:
+    """One line: base position [m] and quaternion of a transition-frame pose."""
+    return (
+        f"base ({q[0]:+.3f}, {q[1]:+.3f}, {q[2]:+.3f}) m quat_xyzw "
+        f"({q[3]:+.3f}, {q[4]:+.3f}, {q[5]:+.3f}, {q[6]:+.3f})"
+    )

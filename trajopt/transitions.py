@@ -1,0 +1,108 @@
+"""The two tray-to-tray transitions, their contact schedules and boundary poses.
+
+All poses are in the transition frame of :mod:`trajopt.scene` (x = heading across the
+hole's short side, origin at the hole's centre on the upper plate's top).
+
+*down* starts from the **transition-ready pose**: standing on the upper plate in the
+nominal stance (``RobotModel.standing_configuration``), heading +x, front feet'
+contact points ``READY_FEET_BEHIND_EDGE`` behind the hole's near edge, the arm in the
+pre-motion pose :data:`ARM_PRE_MOTION` (boom pitched down ahead, fork pointing down). It
+ends standing on the lower plate, base level and at rest, the wheel on the plate ahead
+(the arm in contact); where exactly comes out of the optimisation and is recorded in the
+trajectory. *up* is the reverse climb: it starts from the end pose of *down* and ends in
+the transition-ready pose.
+
+Phases of *down* (F = front feet, R = rear feet, W = wheel):
+
+1. ``reach``       F R on the upper plate; the arm reaches through the hole;
+2. ``load_wheel``  F R upper + W: the wheel takes load on the lower plate;
+3. ``front_down``  R upper + W: the front legs swing over the edge, the body pitches
+   down into the hole, carried by the rear legs and the arm;
+4. ``bridge``      R upper + F lower + W;
+5. ``rear_down``   F lower + W: the rear legs leave the upper plate and come through;
+6. ``stand``       F R lower + W: the body levels and comes to rest.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from models import RobotModel
+from models.robot_description import FOOT_FRAMES
+from trajopt.scene import ManwayScene
+from trajopt.schedule import Phase, reversed_schedule
+
+READY_FEET_BEHIND_EDGE = 0.05  # [m] front feet behind the hole's near edge, ready pose
+ARM_PRE_MOTION = {  # [rad, m] the arm's pose when the transition starts
+    "arm_yaw_joint": 0.0,
+    "arm_pitch_joint": 0.6,
+    "arm_extend_joint": 0.0,
+    "arm_wrist_joint": 1.0,
+    "arm_wheel_joint": 0.0,
+}
+FRONT, REAR = FOOT_FRAMES[:2], FOOT_FRAMES[2:]
+
+
+@dataclass(frozen=True, slots=True)
+class TransitionSpec:
+    """What to optimise for one library trajectory.
+
+    Attributes:
+        name: library name (``"down"``, ``"up"``).
+        kind: library kind (``"transition_down"``...).
+        phases: the contact schedule.
+        end_mode: ``"level"`` or ``"pose"`` (see :func:`build_transition_problem`).
+        start_mode: ``"ready"`` or ``"fixed"`` (idem).
+    """
+
+    name: str
+    kind: str
+    phases: tuple[Phase, ...]
+    end_mode: str
+    start_mode: str
+
+
+def _feet(front: str | None, rear: str | None) -> dict[str, str]:
+    feet = {f: front for f in FRONT if front} | {f: rear for f in REAR if rear}
+    return {k: v for k, v in feet.items() if v is not None}
+
+
+def down_phases() -> tuple[Phase, ...]:
+    """The contact schedule of *down* (full resolution)."""
+    return (
+        Phase("reach", _feet("upper", "upper"), False, 8, (1.5, 5.0)),
+        Phase("load_wheel", _feet("upper", "upper"), True, 4, (0.4, 2.0)),
+        Phase("front_down", _feet(None, "upper"), True, 10, (1.0, 5.0)),
+        Phase("bridge", _feet("lower", "upper"), True, 4, (0.4, 2.0)),
+        Phase("rear_down", _feet("lower", None), True, 10, (1.0, 5.0)),
+        Phase("stand", _feet("lower", "lower"), True, 5, (0.5, 3.0)),
+    )
+
+
+def transition_specs(n_phases: int | None = None) -> dict[str, TransitionSpec]:
+    """Specs of *down* and *up*; ``n_phases`` keeps only the first phases of *down*."""
+    down = down_phases()[: n_phases or None]
+    return {
+        "down": TransitionSpec("down", "transition_down", down, "level", "ready"),
+        "up": TransitionSpec("up", "transition_up", reversed_schedule(down), "pose", "fixed"),
+    }
+
+
+def coarse(phases: tuple[Phase, ...], factor: float = 0.5) -> tuple[Phase, ...]:
+    """The schedule at a coarser resolution (at least 2 intervals per phase)."""
+    return tuple(p.with_intervals(max(2, int(round(p.n_intervals * factor)))) for p in phases)
+
+
+def ready_configuration(robot: RobotModel, scene: ManwayScene) -> np.ndarray:
+    """The transition-ready pose q (nq,) on the upper plate, transition frame."""
+    q = robot.standing_configuration()
+    for name, value in ARM_PRE_MOTION.items():
+        q[robot.joint_q_index(name)] = value
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    front_x = max(data.oMf[robot.frame_id(f)].translation[0] for f in FRONT)
+    q[0] = -scene.hole_width / 2 - READY_FEET_BEHIND_EDGE - front_x
+    return q
