@@ -19,7 +19,11 @@ Two controllers, both returning motor torques (n_act,) [N m or N] in
 
 ``compute`` raises :class:`InfeasibleQPError` (a ``PlayerError``, carrying the QP) when the
 inverse-dynamics QP has no solution; the caller should then ``backend.damp()``. Stance feet
-must be given at their footholds; at least three feet must be in stance. The QP's optimum
+must be given at their footholds; at least three feet must be in stance (``reference.check()``
+validates shapes, finiteness and the stance count; ``compute`` does not, to save time). A
+stance foot is held still by the QP, so flag a foot as in stance only once it is down (end
+the swing on the surface, as the tests do); shift the CoM over the support triangle before
+lifting a foot -- the controller does not plan that. The QP's optimum
 (accelerations, torques tau*, ground forces) is ``controller.solution`` and the duration of
 each part of the last tick ``controller.timings`` (``PARTS`` order).
 
