@@ -194,8 +194,8 @@ class FootstepPlanner:
                 f"next_footstep: expected feet (4, 3), base (3,), nu (2,); got "
                 f"{feet.shape}, {base.shape}, {nu.shape}"
             )
-        if not (np.all(np.isfinite(feet)) and np.all(np.isfinite(base)) and np.all(np.isfinite(nu))
-                and math.isfinite(yaw_base)):  # fmt: skip
+        # a sum is finite only if every term is (cheaper than np.all(np.isfinite(...)))
+        if not math.isfinite(float(feet.sum()) + float(base.sum()) + float(nu.sum()) + yaw_base):
             raise GaitError("next_footstep: inputs must be finite")
         c = self.config
         leg = self.sequence.advance()

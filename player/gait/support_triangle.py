@@ -33,37 +33,49 @@ class SupportTriangle:
 
     vertices_in_world: np.ndarray
 
+    def _corners(self) -> tuple[tuple[float, float], ...]:
+        v = self.vertices_in_world
+        return tuple((float(v[i, 0]), float(v[i, 1])) for i in range(3))
+
     @property
     def incentre(self) -> np.ndarray:
         """[m] (2,) centre of the inscribed circle."""
-        v = self.vertices_in_world
-        sides = np.array([np.linalg.norm(v[(i + 1) % 3] - v[(i + 2) % 3]) for i in range(3)])
-        total = sides.sum()
+        (ax, ay), (bx, by), (cx, cy) = self._corners()
+        la, lb, lc = (
+            math.hypot(cx - bx, cy - by),
+            math.hypot(ax - cx, ay - cy),
+            math.hypot(bx - ax, by - ay),
+        )
+        total = la + lb + lc
         if total <= 0.0:
-            return v.mean(axis=0)
-        return sides @ v / total
+            return np.array([ax, ay])
+        return np.array(
+            [(la * ax + lb * bx + lc * cx) / total, (la * ay + lb * by + lc * cy) / total]
+        )
 
     @property
     def inradius(self) -> float:
         """[m] radius of the inscribed circle (0 for a degenerate triangle)."""
-        v = self.vertices_in_world
-        e1, e2 = v[1] - v[0], v[2] - v[0]
-        area = 0.5 * abs(e1[0] * e2[1] - e1[1] * e2[0])
-        perimeter = sum(np.linalg.norm(v[(i + 1) % 3] - v[i]) for i in range(3))
+        (ax, ay), (bx, by), (cx, cy) = self._corners()
+        area = 0.5 * abs((bx - ax) * (cy - ay) - (by - ay) * (cx - ax))
+        perimeter = (
+            math.hypot(cx - bx, cy - by)
+            + math.hypot(ax - cx, ay - cy)
+            + math.hypot(bx - ax, by - ay)
+        )
         return 2.0 * area / perimeter if perimeter > 0.0 else 0.0
 
     def signed_distances(self, position_in_world: np.ndarray) -> np.ndarray:
         """[m] (3,) distance of a point to each side's line, positive inside."""
-        v = self.vertices_in_world
-        p = np.asarray(position_in_world, dtype=float)
-        e1, e2 = v[1] - v[0], v[2] - v[0]
-        orientation = math.copysign(1.0, e1[0] * e2[1] - e1[1] * e2[0])
+        corners = self._corners()
+        (ax, ay), (bx, by), (cx, cy) = corners
+        orientation = math.copysign(1.0, (bx - ax) * (cy - ay) - (by - ay) * (cx - ax))
+        px, py = float(position_in_world[0]), float(position_in_world[1])
         out = np.empty(3)
         for i in range(3):
-            a, b = v[i], v[(i + 1) % 3]
-            edge = b - a
-            length = float(np.hypot(*edge))
-            cross = edge[0] * (p[1] - a[1]) - edge[1] * (p[0] - a[0])
+            (x0, y0), (x1, y1) = corners[i], corners[(i + 1) % 3]
+            length = math.hypot(x1 - x0, y1 - y0)
+            cross = (x1 - x0) * (py - y0) - (y1 - y0) * (px - x0)
             out[i] = orientation * cross / length if length > 0.0 else -math.inf
         return out
 
@@ -81,17 +93,18 @@ class SupportTriangle:
 
     def nearest_point(self, position_in_world: np.ndarray) -> np.ndarray:
         """[m] (2,) point of the (closed) triangle nearest to a point."""
-        p = np.asarray(position_in_world, dtype=float)
-        if self.stability_margin(p) >= 0.0:
-            return p.copy()
-        v = self.vertices_in_world
-        best, best_distance = v[0].copy(), math.inf
+        px, py = float(position_in_world[0]), float(position_in_world[1])
+        if self.stability_margin((px, py)) >= 0.0:
+            return np.array([px, py])
+        corners = self._corners()
+        best, best_distance = corners[0], math.inf
         for i in range(3):
-            a, b = v[i], v[(i + 1) % 3]
-            edge = b - a
-            t = float(np.clip((p - a) @ edge / max(edge @ edge, 1e-300), 0.0, 1.0))
-            q = a + t * edge
-            distance = float(np.hypot(*(q - p)))
+            (x0, y0), (x1, y1) = corners[i], corners[(i + 1) % 3]
+            ex, ey = x1 - x0, y1 - y0
+            t = ((px - x0) * ex + (py - y0) * ey) / max(ex * ex + ey * ey, 1e-300)
+            t = min(max(t, 0.0), 1.0)
+            qx, qy = x0 + t * ex, y0 + t * ey
+            distance = math.hypot(qx - px, qy - py)
             if distance < best_distance:
-                best, best_distance = q, distance
-        return best
+                best, best_distance = (qx, qy), distance
+        return np.array(best)

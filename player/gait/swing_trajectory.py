@@ -57,9 +57,7 @@ class SwingTrajectory:
             raise GaitError(f"SwingTrajectory.apex_height: must be >= 0, got {apex_height}")
         self.start_in_world = np.array(start_in_world, dtype=float).reshape(3)
         self.target_in_world = np.array(target_in_world, dtype=float).reshape(3)
-        if not (
-            np.all(np.isfinite(self.start_in_world)) and np.all(np.isfinite(self.target_in_world))
-        ):
+        if not math.isfinite(float(self.start_in_world.sum() + self.target_in_world.sum())):
             raise GaitError("SwingTrajectory: start and target must be finite")
         self.duration = float(duration)
         self.apex_height = float(apex_height)
