@@ -108,6 +108,7 @@ class WholeBodyController:
 
     @property
     def solution(self) -> InverseDynamicsSolution:
+        """The QP's optimum of the last tick (qdd*, tau*, foot forces); reused buffers."""
         return self.qp.solution
 
     def reset(self, state: RobotState) -> None:
