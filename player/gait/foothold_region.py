@@ -25,10 +25,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from player.gait.exceptions import GaitError
+
+if TYPE_CHECKING:
+    from models.column import ColumnGeometry
 
 
 @dataclass(frozen=True, slots=True)
@@ -62,7 +66,7 @@ class FootholdRegion:
 
     @classmethod
     def from_column(
-        cls, column, tray_index: int, rim_margin: float, manway_buffer: float
+        cls, column: ColumnGeometry, tray_index: int, rim_margin: float, manway_buffer: float
     ) -> FootholdRegion:
         """Region of tray ``tray_index`` of a ``models.column.ColumnGeometry``.
 

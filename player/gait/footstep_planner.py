@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -42,6 +43,9 @@ from player.gait.gait_sequence import GaitSequence
 from player.gait.leg_reach import LegReach
 from player.gait.support_triangle import SupportTriangle
 from player.gait.swing_trajectory import SwingTrajectory
+
+if TYPE_CHECKING:
+    from models.column import ColumnGeometry
 
 _FALLBACK_SAMPLES = 72  # points on the reachable circle tried when reach and safety conflict
 
@@ -144,7 +148,7 @@ class FootstepPlanner:
     @classmethod
     def from_column(
         cls,
-        column,
+        column: ColumnGeometry,
         tray_index: int = 0,
         config: FootstepPlannerConfig | None = None,
         reach: LegReach | None = None,

@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import logging
 import math
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
@@ -44,6 +44,9 @@ from player.safety.config import SafetyFilterConfig
 from player.safety.manway_barrier import ManwayBarrier
 from player.safety.planar_qp import solve_planar_cbf_qp
 from player.safety.rim_barrier import RimBarrier
+
+if TYPE_CHECKING:
+    from models.column import ColumnGeometry
 
 _LOG = logging.getLogger(__name__)
 _new_tuple = tuple.__new__  # builds a NamedTuple without its Python-level __new__
@@ -121,7 +124,7 @@ class SafetyFilter:
 
     @classmethod
     def from_column(
-        cls, column, tray_index: int = 0, config: SafetyFilterConfig | None = None
+        cls, column: ColumnGeometry, tray_index: int = 0, config: SafetyFilterConfig | None = None
     ) -> SafetyFilter:
         """Filter for tray ``tray_index`` of a ``models.column.ColumnGeometry``."""
         config = config if config is not None else SafetyFilterConfig()
