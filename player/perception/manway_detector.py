@@ -305,22 +305,11 @@ class ManwayDetector:
         is on the hole's side of that side's line.
         """
         camera = rectangle.local(np.zeros((1, 2)))[0]
-        local = rectangle.local(samples)
         half_l, half_w = 0.5 * rectangle.length, 0.5 * rectangle.width
-        distance = np.abs(
-            np.stack(
-                [
-                    local[:, 1] - half_w,
-                    local[:, 0] + half_l,
-                    local[:, 1] + half_w,
-                    local[:, 0] - half_l,
-                ],
-                axis=1,
-            )
-        )
         visible = np.array(
             [camera[1] < half_w, camera[0] > -half_l, camera[1] > -half_w, camera[0] < half_l]
         )
+        distance, _ = rectangle.side_distances(samples)
         return visible[np.argmin(distance, axis=1)]
 
     # ------------------------------------------------------------------- validation

@@ -66,6 +66,25 @@ class Rectangle:
         """Points (n, 2) [m] in the rectangle's axes (long side first)."""
         return (points - self.center) @ self.rotation
 
+    def side_distances(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Distances (n, 4) [m] of points (n, 2) to the lines of the four sides, and the
+        points' positions (n, 4) [-] along each side, 0 at its first vertex and 1 at its
+        last; side k runs from vertex k to vertex k + 1 of :meth:`vertices`."""
+        local = self.local(points)
+        half_l, half_w = 0.5 * self.length, 0.5 * self.width
+        u, w = local[:, 0], local[:, 1]
+        distance = np.abs(np.stack([w - half_w, u + half_l, w + half_w, u - half_l], axis=1))
+        along = np.stack(
+            [
+                (half_l - u) / self.length,
+                (half_w - w) / self.width,
+                (u + half_l) / self.length,
+                (w + half_w) / self.width,
+            ],
+            axis=1,
+        )
+        return distance, along
+
     def signed_distance(self, points: np.ndarray) -> np.ndarray:
         """Signed distance (n,) [m] to the boundary, negative inside."""
         return _box_signed_distance(self.local(points), 0.5 * self.length, 0.5 * self.width)
@@ -177,29 +196,7 @@ def side_coverage(
     Side k runs from vertex k to vertex k + 1 (:meth:`Rectangle.vertices`); each side is
     cut into ``n_bins`` pieces and the fraction holding at least one sample is returned.
     """
-    local = rectangle.local(samples)
-    half_l, half_w = 0.5 * rectangle.length, 0.5 * rectangle.width
-    # Distance to each side's line, and the coordinate along it scaled to [0, 1].
-    distance = np.abs(
-        np.stack(
-            [
-                local[:, 1] - half_w,
-                local[:, 0] + half_l,
-                local[:, 1] + half_w,
-                local[:, 0] - half_l,
-            ],
-            axis=1,
-        )
-    )
-    along = np.stack(
-        [
-            (half_l - local[:, 0]) / rectangle.length,
-            (half_w - local[:, 1]) / rectangle.width,
-            (local[:, 0] + half_l) / rectangle.length,
-            (local[:, 1] + half_w) / rectangle.width,
-        ],
-        axis=1,
-    )
+    distance, along = rectangle.side_distances(samples)
     nearest = np.argmin(distance, axis=1)
     coverage = np.zeros(4)
     for side in range(4):

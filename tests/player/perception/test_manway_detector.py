@@ -52,7 +52,8 @@ def test_camera_pose_from_pinocchio_matches_mujoco(default_scene: Scene) -> None
 
 
 @pytest.mark.parametrize(
-    ("distance", "offset", "yaw_error"), [(0.80, 0.0, 0.0), (0.90, 0.05, -0.1)]
+    ("distance", "offset", "yaw_error"),
+    [(0.80, 0.0, 0.0), pytest.param(0.90, 0.05, -0.1, marks=pytest.mark.slow)],
 )
 def test_average_on_default_column_within_2_cm(
     default_scene: Scene, distance, offset, yaw_error
@@ -89,6 +90,33 @@ def test_average_on_moved_and_rotated_manways_within_2_cm(
     yaw_error_mod_pi = np.remainder(result.yaw - column.trays[tray].manway.yaw + 0.5 * np.pi, np.pi)
     assert abs(yaw_error_mod_pi - 0.5 * np.pi) < 0.02
     np.testing.assert_allclose(result.tray_center_in_world[:2], column.center, atol=TOLERANCE)
+
+
+def test_search_sweep_collects_the_average_across_yaws(default_scene: Scene) -> None:
+    """The mission's search: body yaw swept over +-0.3 rad, a detection per image; the
+    ends of the sweep lose a side of the hole and only add failures."""
+    column = default_scene.column
+    intrinsics = default_scene.renderer.intrinsics
+    detector = ManwayDetector.from_column(intrinsics, column, 0)
+    noise = DepthNoiseModel(intrinsics, seed=11)
+    accumulator = ManwayAccumulator.from_column(column, 0)
+    yaws = np.linspace(-0.3, 0.3, 7)
+    views = [default_scene.view(*default_scene.facing_manway(0, 0.9, 0.0, float(y))) for y in yaws]
+    invalid = [noise.invalid_mask(view.clean) for view in views]
+    draws = 9  # 30 Hz over a 2 s sweep: about 9 images at each of the 7 yaws
+    result, time = None, 0.0
+    while result is None and time < 10.0:  # at most five sweeps
+        sweep, step = divmod(int(round(time * 30.0)), len(yaws) * draws)
+        index = step // draws if sweep % 2 == 0 else len(yaws) - 1 - step // draws
+        image = noise.apply(views[index].clean, invalid[index])
+        result = accumulator.add(
+            detector.detect(image, views[index].transform_camera_to_world, time)
+        )
+        time += 1.0 / 30.0
+    assert isinstance(result, ManwayEstimate), result
+    assert accumulator.failures  # the ends of the sweep did not see the whole hole
+    assert result.timestamp < 6.0  # found within three sweeps
+    assert vertex_error(result.vertices_in_world, column.manway_vertices_in_world(0)) < TOLERANCE
 
 
 def test_single_clean_detection_is_accurate_and_ordered(default_scene: Scene) -> None:
@@ -215,3 +243,32 @@ def test_corrupt_images_raise_or_are_not_found(default_scene: Scene) -> None:
 def test_results_are_frozen() -> None:
     with pytest.raises(dataclasses.FrozenInstanceError):
         ManwayNotFound("x").reason = "y"  # type: ignore[misc]
+
+
+@pytest.mark.slow
+def test_pose_grid_never_gives_a_wrong_rectangle(
+    default_scene: Scene, modified_scene: Scene
+) -> None:
+    """Across distances, lateral offsets and yaw errors, a single noisy detection is either
+    within tolerance of the truth or a ``ManwayNotFound``; most poses 0.8 m or more away
+    face it squarely find it."""
+    missed = []
+    for scene, tray in ((default_scene, 0), (modified_scene, 0), (modified_scene, 1)):
+        intrinsics = scene.renderer.intrinsics
+        detector = ManwayDetector.from_column(intrinsics, scene.column, tray)
+        noise = DepthNoiseModel(intrinsics, seed=tray)
+        truth = scene.column.manway_vertices_in_world(tray)
+        for distance in (0.6, 0.8, 0.9, 1.0):  # farther puts the base off the plate
+            for offset in (-0.1, 0.1):
+                for yaw_error in (-0.25, 0.0, 0.25):
+                    pose = scene.facing_manway(tray, distance, offset, yaw_error)
+                    view = scene.view(*pose, tray=tray)
+                    result = detector.detect(
+                        noise.apply(view.clean), view.transform_camera_to_world
+                    )
+                    if not result.found and distance >= 0.8 and yaw_error == 0.0:
+                        missed.append((scene.column.source, tray, pose, result.reason))
+                    if result.found:
+                        error = vertex_error(result.vertices_in_world, truth)
+                        assert error < TOLERANCE, (scene.column.source, tray, pose, error)
+    assert not missed
