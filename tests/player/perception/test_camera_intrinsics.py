@@ -5,8 +5,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
-from player.perception import CameraIntrinsics
+from models.mujoco_scene import CAMERA_FOVY, CAMERA_HEIGHT, CAMERA_WIDTH
+from player.exceptions import SensorError
+from player.perception import CameraIntrinsics, DepthRenderer
 from tests.player.perception.conftest import Scene
 
 
@@ -48,3 +51,14 @@ def test_rendered_plate_lies_at_the_tray_height(default_scene: Scene) -> None:
     assert all(column.is_on_plate(0, xy, margin=-0.02) for xy in sample)
     # The bottom rows look down, near the robot, the top rows far away.
     assert np.median(view.clean[-40:, 140:180]) < np.median(view.clean[:40, 140:180])
+
+
+def test_renderer_names_a_missing_camera(default_scene: Scene) -> None:
+    with pytest.raises(SensorError, match="no camera named 'kinect'"):
+        DepthRenderer(default_scene.model, camera="kinect")
+
+
+def test_renderer_intrinsics_come_from_the_model(default_scene: Scene) -> None:
+    camera = default_scene.renderer.intrinsics
+    expected = CameraIntrinsics.from_fovy(CAMERA_WIDTH, CAMERA_HEIGHT, math.radians(CAMERA_FOVY))
+    assert camera == expected
