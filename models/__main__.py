@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 
 from models.column import DEFAULT_COLUMN_FILE, load_column
+from models.exceptions import ModelError
 from models.robot_model import RobotModel
 
 
@@ -24,7 +26,11 @@ def main(argv: list[str] | None = None) -> int:
 
     from models.meshcat_view import ColumnViewer  # visualisation is loaded only when asked
 
-    column = load_column(args.column)
+    try:
+        column = load_column(args.column)
+    except ModelError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
     robot = RobotModel()
     viewer = ColumnViewer(column, robot)
     x, y, yaw = column.robot_start
