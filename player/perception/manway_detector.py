@@ -31,7 +31,6 @@ import numpy as np
 from scipy import ndimage
 
 from models.column import ColumnGeometry, Manway
-from player.exceptions import SensorError
 from player.perception.camera_intrinsics import CameraIntrinsics
 from player.perception.manway_estimate import ManwayEstimate, ManwayNotFound, ManwayResult
 from player.perception.plane_fit import Plane, PlaneFitConfig, fit_plane_ransac
@@ -42,6 +41,7 @@ from player.perception.rectangle_fit import (
     minimum_area_rectangle,
     side_coverage,
 )
+from player.perception.sensor_checks import checked_camera_pose, checked_depth_image
 
 _PLATE, _HOLE, _OTHER, _MISSING = 1, 2, 0, -1
 
@@ -133,8 +133,8 @@ class ManwayDetector:
             SensorError: the image has the wrong shape, is empty, or holds inf or negative
                 depths; or the pose is not a finite rigid transform.
         """
-        depth = self._checked_depth(depth)
-        rotation, position = self._checked_pose(transform_camera_to_world)
+        depth = checked_depth_image(depth, self.intrinsics.shape)
+        rotation, position = checked_camera_pose(transform_camera_to_world)
         config = self.config
         valid = depth > 0.0  # NaN compares False
         n_valid = int(valid.sum())
@@ -181,8 +181,12 @@ class ManwayDetector:
         if first.size > config.max_edge_samples:  # evenly thinned, for the fit's speed
             step = -(-first.size // config.max_edge_samples)
             first, second = first[::step], second[::step]
-        samples_top = 0.5 * (self._crossings(plane, first) + self._crossings(plane, second))
-        gap = np.linalg.norm(self._crossings(plane, first) - self._crossings(plane, second), axis=1)
+        crossing_first, crossing_second = (
+            self._crossings(plane, first),
+            self._crossings(plane, second),
+        )
+        samples_top = 0.5 * (crossing_first + crossing_second)
+        gap = np.linalg.norm(crossing_first - crossing_second, axis=1)
         keep = np.isfinite(gap) & (gap < config.max_pair_distance)
         first, second, samples_top = first[keep], second[keep], samples_top[keep]
         if first.size < config.min_edge_samples:
@@ -311,35 +315,3 @@ class ManwayDetector:
         )
         distance, _ = rectangle.side_distances(samples)
         return visible[np.argmin(distance, axis=1)]
-
-    # ------------------------------------------------------------------- validation
-    def _checked_depth(self, depth: np.ndarray) -> np.ndarray:
-        image = np.asarray(depth)
-        if image.size == 0:
-            raise SensorError("depth image is empty")
-        if image.shape != self.intrinsics.shape:
-            raise SensorError(
-                f"depth image has shape {image.shape}, the camera makes {self.intrinsics.shape}"
-            )
-        if not np.issubdtype(image.dtype, np.floating):
-            raise SensorError(f"depth image has dtype {image.dtype}, expected float metres")
-        bad = np.isinf(image) | (image < 0.0)
-        if bad.any():
-            row, column = (int(k) for k in np.argwhere(bad)[0])
-            raise SensorError(
-                f"depth pixel ({row}, {column}) is {image[row, column]}: "
-                f"{int(bad.sum())} pixels are infinite or negative"
-            )
-        return image.astype(float)
-
-    @staticmethod
-    def _checked_pose(transform: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        matrix = np.asarray(transform, dtype=float)
-        if matrix.shape != (4, 4) or not np.all(np.isfinite(matrix)):
-            raise SensorError(
-                f"camera pose must be a finite (4, 4) transform, got shape {matrix.shape}"
-            )
-        rotation = matrix[:3, :3]
-        if np.abs(rotation.T @ rotation - np.eye(3)).max() > 1e-6 or np.linalg.det(rotation) < 0.0:
-            raise SensorError("camera pose's rotation block is not a rotation matrix")
-        return rotation, matrix[:3, 3]
