@@ -12,6 +12,16 @@ joint placements, inertias, frames, armature, gravity) in CasADi is ~500 lines, 
 disagree with pinocchio on the model, and is proven equal to pinocchio to 1e-8 by
 ``tests/trajopt/dynamics``.
 
+SX or MX (measured on this 2-core machine, 24/23-dim model): ``RobotDynamics`` builds in
+0.2 s on SX (0.36 s on MX); one evaluation costs ~10 us for M (2021 SX instructions),
+~15 us for the RNEA (3094), ~6 us for a frame Jacobian. In a 20-knot stance NLP (inverse
+dynamics, trapezoidal ``difference``, fixed feet) IPOPT takes 41 ms per iteration with
+``expand=True`` whether the functions were built on SX or MX, but 354 ms (SX) and
+2.5 s (MX) without expand; one SX knot function ``map``-ped over MX knots sets up in 1.2 s
+instead of 5.7 s but runs at 190 ms per iteration. Hence: build on SX (the default),
+call the functions on ``casadi.Opti`` variables, solve with ``{"expand": True}``; the
+one-off cost is the symbolic derivatives of the expanded NLP, ~0.25 s per knot.
+
 Public API::
 
     dyn = RobotDynamics.from_robot_model(RobotModel())

@@ -19,16 +19,18 @@ The functions are built once, on SX symbols by default; call them on ``casadi.Op
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Literal
 
 import casadi as cs
 import pinocchio as pin
 
+from models import RobotModel
 from trajopt.dynamics import configuration_space, kinematics, rigid_body_dynamics
 from trajopt.dynamics.exceptions import DynamicsError
 from trajopt.dynamics.kinematic_tree import KinematicTree
+from trajopt.dynamics.spatial import Expr
 
 
 @dataclass(frozen=True, slots=True)
@@ -36,8 +38,9 @@ class DynamicsConfig:
     """How the CasADi functions are built.
 
     Attributes:
-        symbol: ``"SX"`` (scalar graphs: fastest to evaluate and differentiate, the choice
-            for IPOPT) or ``"MX"`` (matrix graphs, smaller to build for very large models).
+        symbol: ``"SX"`` (scalar graphs: fastest to build, evaluate and differentiate; the
+            choice for IPOPT) or ``"MX"`` (matrix graphs: 2-5x slower to evaluate here and
+            the same once expanded; for embedding in MX graphs that must not be expanded).
         cse: common-subexpression elimination when a function is created.
     """
 
@@ -125,18 +128,27 @@ class RobotDynamics:
         self._frame_cache: dict[tuple[str, tuple[str, ...]], cs.Function] = {}
 
     @classmethod
-    def from_robot_model(cls, robot: object, config: DynamicsConfig | None = None) -> RobotDynamics:
-        """Build from a :class:`models.RobotModel` (anything with a pinocchio ``model``)."""
-        return cls(robot.model, config)  # type: ignore[attr-defined]
+    def from_robot_model(
+        cls, robot: RobotModel, config: DynamicsConfig | None = None
+    ) -> RobotDynamics:
+        """Build from the project's one robot model."""
+        return cls(robot.model, config)
 
     # --------------------------------------------------------------------------- helpers
-    def _q(self, name: str = "q") -> cs.SX | cs.MX:
+    def _q(self, name: str = "q") -> Expr:
         return self._sym(name, self.nq)
 
-    def _v(self, name: str) -> cs.SX | cs.MX:
+    def _v(self, name: str) -> Expr:
         return self._sym(name, self.nv)
 
-    def _function(self, name, inputs, outputs, in_names, out_names) -> cs.Function:
+    def _function(
+        self,
+        name: str,
+        inputs: list[Expr],
+        outputs: list[Expr],
+        in_names: list[str],
+        out_names: list[str],
+    ) -> cs.Function:
         options = {"cse": True} if self.config.cse else {}
         return cs.Function(name, inputs, outputs, in_names, out_names, options)
 
@@ -147,7 +159,9 @@ class RobotDynamics:
             self.tree.frame(name)  # raises UnknownFrameError naming the frame
         return tuple(names)
 
-    def _cached(self, kind: str, names: tuple[str, ...], build) -> cs.Function:
+    def _cached(
+        self, kind: str, names: tuple[str, ...], build: Callable[[], cs.Function]
+    ) -> cs.Function:
         key = (kind, names)
         if key not in self._frame_cache:
             self._frame_cache[key] = build()

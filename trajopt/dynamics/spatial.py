@@ -12,11 +12,14 @@ Functions of the rotation angle that are 0/0 at zero use a Taylor branch below
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any, TypeAlias
 
 import casadi as cs
 import numpy as np
 
-Expr = cs.SX | cs.MX | cs.DM
+# A CasADi SX, MX or DM expression. ``Any``: casadi's stubs do not type operations that
+# mix the three (SX @ DM, MX - DM), which every algorithm here does.
+Expr: TypeAlias = Any
 Motion = tuple[Expr, Expr]
 Force = tuple[Expr, Expr]
 Placement = tuple[Expr, Expr]
