@@ -62,7 +62,7 @@ def _walk_route(column_file: str, log_path: str, time_per_waypoint: float) -> in
                     h1=f.h1,
                     h2=f.h2,
                 )
-                if walker.standing and np.linalg.norm(walker.phi - goal) < 0.005:
+                if walker.standing and np.linalg.norm(walker.phi - goal) < 0.01:
                     break
             error = float(np.linalg.norm(state.q[:2] - goal))
             print(

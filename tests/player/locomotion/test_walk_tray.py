@@ -61,7 +61,7 @@ def test_walks_waypoints_safely():
             state = backend.step(tau)
             assert state.q[2] - column.trays[0].height > 0.2, "the base fell"
             worst_tilt = max(worst_tilt, *map(abs, roll_pitch(state.q[3:7])))
-            if walker.standing and np.linalg.norm(walker.phi - goal) < 0.005:
+            if walker.standing and np.linalg.norm(walker.phi - goal) < 0.01:
                 break
         errors.append(float(np.linalg.norm(state.q[:2] - goal)))
 
