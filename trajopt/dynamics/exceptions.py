@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from trajopt.exceptions import TrajoptError
 
-class DynamicsError(Exception):
+
+class DynamicsError(TrajoptError):
     """Base class of the errors raised while building the CasADi dynamics of a robot."""
 
 

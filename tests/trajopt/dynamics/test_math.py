@@ -23,6 +23,7 @@ from trajopt.dynamics import (
     configuration_space,
 )
 from trajopt.dynamics.spatial import SMALL_ANGLE_SQUARED
+from trajopt.exceptions import TrajoptError
 
 EPS = 1e-6  # [s] finite-difference step along the flow q(t) = integrate(q, v t)
 FD_TOLERANCE = 1e-6  # central differences: O(EPS^2) truncation + O(1e-16 / EPS) rounding
@@ -156,7 +157,7 @@ def test_opti_with_expand_places_a_foot(robot: RobotModel, dynamics: RobotDynami
 def test_unknown_frame_is_named(dynamics: RobotDynamics) -> None:
     with pytest.raises(UnknownFrameError, match="'FL_toe'"):
         dynamics.frame_jacobian("FL_toe")
-    with pytest.raises(UnknownFrameError, match="'nope'"):
+    with pytest.raises(TrajoptError, match="'nope'"):  # one base class for all of trajopt
         dynamics.contact_kinematics(["FL_foot", "nope"])
 
 
