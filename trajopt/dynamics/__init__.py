@@ -5,13 +5,12 @@ and adam-robotics 0.5.0 (the current PyPI release, evaluated on this robot) cann
 it: after the missing ``<origin>`` tags are filled in, its CasADi CRBA and its NumPy
 back-end both fail on the prismatic lead-screw joint (``StdJoint.motion_subspace``
 stacks a length-3 zero vector per component). adam would also need a second parse of the
-URDF, the rotor
-armature added by hand, a conversion from its mixed velocity representation (or
-BODY_FIXED plus a base-transform input instead of a quaternion), and the free-flyer
-``integrate``/``difference`` written anyway. Walking pinocchio's own tree (parents,
-joint placements, inertias, frames, armature, gravity) in CasADi takes ~850 lines with docstrings,
-cannot disagree with pinocchio on the model, and agrees with it to 1e-13 at 50 random
-states (test bound 1e-8, ``tests/trajopt/dynamics``).
+URDF, the rotor armature added by hand, a conversion from its mixed velocity
+representation (or BODY_FIXED plus a base-transform input instead of a quaternion), and
+the free-flyer ``integrate``/``difference`` written anyway. Walking pinocchio's own tree
+(parents, joint placements, inertias, frames, armature, gravity) in CasADi takes ~850
+lines with docstrings, cannot disagree with pinocchio on the model, and agrees with it
+to 1e-13 at 50 random states (test bound 1e-8, ``tests/trajopt/dynamics``).
 
 SX or MX (measured on this 2-core machine, 24/23-dim model): ``RobotDynamics`` builds in
 0.2 s on SX (0.36 s on MX); one evaluation costs ~10 us for M (2021 SX instructions),
