@@ -151,7 +151,7 @@ def build_transition_problem(
     elif start_mode == "ready":
         arm = slice(robot.joint_q_index("arm_yaw_joint"), nq)
         opti.subject_to(Q[1, 0] == q_start[1])
-        opti.subject_to(Q[3:6, 0] == 0)
+        opti.subject_to(Q[3:7, 0] == cs.DM([0.0, 0.0, 0.0, 1.0]))
         opti.subject_to(Q[arm, 0] == q_start[arm])
     else:
         raise ScheduleError(f"start_mode must be 'fixed' or 'ready', not {start_mode!r}")
@@ -247,6 +247,12 @@ def build_transition_problem(
                     opti.subject_to(V[:, j + 1] == V[:, j] + h / 2 * (A[:, k] + A[:, k + 1]))
         start += n
 
+    if start_mode == "ready":  # a stance the locomotion stack can stand in
+        first = phases[0]
+        for front, rear in (("FL_foot", "RL_foot"), ("FR_foot", "RR_foot")):
+            if front in first.feet and rear in first.feet:
+                ahead = problem.stance_points[(front, 0)][0] - problem.stance_points[(rear, 0)][0]
+                opti.subject_to(ahead >= cfg.ready_feet_spacing)
     # ------------------------------------------------------------------------- collisions
     touching = _knot_contacts(phases)
     sphere_names = [s.name for s in COLLISION_SPHERES]

@@ -94,17 +94,26 @@ def solve_down(
     spec: TransitionSpec,
     config: PipelineConfig,
 ) -> tuple[TransitionSolution, TransitionSolution]:
-    """(keyframe solution, dynamic solution) of *down* from scratch."""
+    """(keyframe solution, dynamic solution) of *down* from scratch.
+
+    The keyframe problem chooses the ready pose (``spec.start_mode``); the collocation
+    NLP starts from exactly that pose.
+    """
     q_start = ready_configuration(robot, scene)
     key_phases = keyframe_phases(spec.phases)
     keyframes = solve_keyframes(robot, knots, scene, spec, config, q_start)
     phases = coarse(spec.phases, config.resolution)
     guess = resample(knots, key_phases, keyframes.knots, phases, has_velocity=False)
     problem = build_transition_problem(
-        robot, knots, phases, scene, config.collocation, spec.end_mode, start_mode=spec.start_mode
+        robot, knots, phases, scene, config.collocation, spec.end_mode, start_mode="fixed"
     )
     solution = solve_problem(
-        problem, knots, guess, q_start, label=f"{spec.name}: collocation", config=config.solver
+        problem,
+        knots,
+        guess,
+        keyframes.q[0],
+        label=f"{spec.name}: collocation",
+        config=config.solver,
     )
     return keyframes, solution
 

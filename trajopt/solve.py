@@ -31,6 +31,7 @@ class SolverConfig:
             the constraint violation below ``constr_viol_tol``.
         acceptable_iter: [-] see ``acceptable_tol``.
         print_every: [-] print a progress line every this many iterations (0: never).
+        print_level: [-] IPOPT's own output level (0: silent, 5: one line per iteration).
     """
 
     max_iter: int = 1500
@@ -38,6 +39,7 @@ class SolverConfig:
     constr_viol_tol: float = 1e-7
     acceptable_tol: float = 1e-3
     acceptable_iter: int = 10
+    print_level: int = 0
     print_every: int = 10
 
 
@@ -110,7 +112,7 @@ def solve_problem(
             "acceptable_tol": cfg.acceptable_tol,
             "acceptable_iter": cfg.acceptable_iter,
             "acceptable_constr_viol_tol": cfg.constr_viol_tol,
-            "print_level": 0,
+            "print_level": cfg.print_level,
             "sb": "yes",
             "mu_strategy": "adaptive",
         },

@@ -3,14 +3,19 @@
 All poses are in the transition frame of :mod:`trajopt.scene` (x = heading across the
 hole's short side, origin at the hole's centre on the upper plate's top).
 
-*down* starts from the **transition-ready pose**: standing on the upper plate in the
-nominal stance (``RobotModel.standing_configuration``), heading +x, front feet'
-contact points ``READY_FEET_BEHIND_EDGE`` behind the hole's near edge, the arm in the
-pre-motion pose :data:`ARM_PRE_MOTION` (boom pitched down ahead, fork pointing down). It
-ends standing on the lower plate, base level and at rest, the wheel on the plate ahead
-(the arm in contact); where exactly comes out of the optimisation and is recorded in the
-trajectory. *up* is the reverse climb: it starts from the end pose of *down* and ends in
-the transition-ready pose.
+*down* starts from the **transition-ready pose**: at rest on the upper plate, base level,
+heading +x, on the hole's centre line (y = 0), the arm in the pre-motion pose
+:data:`ARM_PRE_MOTION` (boom pitched down ahead, fork pointing down), all four feet behind
+the hole's near edge by at least ``CollocationConfig.edge_margin`` and each front foot at
+least ``CollocationConfig.ready_feet_spacing`` ahead of its rear foot. Within these, the
+base position and the legs are chosen by the keyframe NLP (a gathered stance close to the
+edge: the rear feet must be near the edge while the front feet reach the lower plate); the
+result is the first knot of the *down* file, which the pre-motion must reach.
+:func:`ready_configuration` is only the seed (nominal stance, front feet
+``READY_FEET_BEHIND_EDGE`` behind the edge). *down* ends at rest standing on the lower plate,
+base level, heading +x, y = 0, the wheel on the plate ahead (the arm in contact); the exact
+pose is the last knot of the file. *up* is the reverse climb: it starts exactly at the end
+of *down* and ends exactly at the start of *down* (but for the free wheel angle).
 
 Phases of *down* (F = front feet, R = rear feet, W = wheel):
 
@@ -85,8 +90,9 @@ def down_phases() -> tuple[Phase, ...]:
 def transition_specs(n_phases: int | None = None) -> dict[str, TransitionSpec]:
     """Specs of *down* and *up*; ``n_phases`` keeps only the first phases of *down*."""
     down = down_phases()[: n_phases or None]
+    end = "level" if len(down) == len(down_phases()) else "free"
     return {
-        "down": TransitionSpec("down", "transition_down", down, "level", "ready"),
+        "down": TransitionSpec("down", "transition_down", down, end, "ready"),
         "up": TransitionSpec("up", "transition_up", reversed_schedule(down), "pose", "fixed"),
     }
 

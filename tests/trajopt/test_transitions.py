@@ -1,0 +1,185 @@
+"""The optimiser, solved from scratch at a coarse resolution, and its solution checked.
+
+The checks recompute everything with pinocchio and numpy, not with the NLP's own CasADi
+functions: the dynamics at every knot, the trapezoidal integration, friction cones,
+limits, contact placement, rolling without slip, balance and collision clearances.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from models import RobotModel
+from models.robot_description import FOOT_FRAMES, FOOT_RADIUS, WHEEL_RADIUS
+from trajopt.collision_spheres import COLLISION_SPHERES
+from trajopt.knot_functions import CONTACTS, KnotFunctions
+from trajopt.pipeline import PipelineConfig, solve_down, solve_up
+from trajopt.scene import ManwayScene
+from trajopt.solution import TransitionSolution
+from trajopt.transitions import transition_specs
+
+pytestmark = pytest.mark.slow
+COARSE = 0.5  # [-] resolution factor of the CI solve
+TOLERANCE = 1e-6  # [SI] constraint violation accepted at the solution
+
+
+@pytest.fixture(scope="module")
+def robot() -> RobotModel:
+    return RobotModel()
+
+
+@pytest.fixture(scope="module")
+def solutions(robot: RobotModel) -> dict[str, TransitionSolution]:
+    knots = KnotFunctions(robot)
+    specs = transition_specs()
+    config = PipelineConfig(COARSE)
+    _, down = solve_down(robot, knots, ManwayScene(), specs["down"], config)
+    up = solve_up(robot, knots, ManwayScene(), specs["up"], down, config)
+    return {"down": down, "up": up}
+
+
+@pytest.fixture(params=["down", "up"])
+def down(
+    request: pytest.FixtureRequest, solutions: dict[str, TransitionSolution]
+) -> TransitionSolution:
+    """Each transition in turn (named ``down`` for brevity)."""
+    return solutions[request.param]
+
+
+def _contact_jacobian(robot: RobotModel, data: pin.Data, c: int) -> np.ndarray:
+    frame, radius = (FOOT_FRAMES[c], FOOT_RADIUS) if c < 4 else ("arm_wheel", WHEEL_RADIUS)
+    J = pin.getFrameJacobian(robot.model, data, robot.frame_id(frame), pin.LOCAL_WORLD_ALIGNED)
+    return J[:3] + radius * pin.skew(np.array([0.0, 0.0, 1.0])) @ J[3:]
+
+
+def _contact_point(robot: RobotModel, data: pin.Data, c: int) -> np.ndarray:
+    frame, radius = (FOOT_FRAMES[c], FOOT_RADIUS) if c < 4 else ("arm_wheel", WHEEL_RADIUS)
+    return data.oMf[robot.frame_id(frame)].translation - np.array([0.0, 0.0, radius])
+
+
+def _clearance_to_upper_plate(point: np.ndarray, scene: ManwayScene) -> float:
+    """Distance [m] from ``point`` to the real upper plate (slab minus hole), brute force."""
+    w, length, t = scene.hole_width, scene.hole_length, scene.thickness
+    boxes = [  # (low corner, high corner) of the plate around the hole, 1 m wide
+        ((-w / 2 - 1, -1, -t), (-w / 2, 1, 0)),
+        ((w / 2, -1, -t), (w / 2 + 1, 1, 0)),
+        ((-w / 2, length / 2, -t), (w / 2, length / 2 + 1, 0)),
+        ((-w / 2, -length / 2 - 1, -t), (w / 2, -length / 2, 0)),
+    ]
+    distances = []
+    for low, high in boxes:
+        nearest = np.clip(point, low, high)
+        distances.append(np.linalg.norm(point - nearest))
+    return min(distances)
+
+
+def _phase_knots(solution: TransitionSolution):
+    """(phase, k, q, v, a, tau, f, h) at every knot of every phase."""
+    start = 0
+    for p, phase in enumerate(solution.phases):
+        h = solution.knots.durations[p] / phase.n_intervals
+        for k in range(phase.n_intervals + 1):
+            j = start + k
+            yield (
+                phase,
+                k,
+                solution.q[j],
+                solution.v[j],
+                solution.knots.accelerations[p][k],
+                solution.knots.torques[p][k],
+                solution.knots.forces[p][k],
+                h,
+            )
+        start += phase.n_intervals
+
+
+def test_ipopt_converges_to_a_feasible_point(down: TransitionSolution) -> None:
+    assert down.converged, down.report
+    assert down.report.max_constraint_violation < TOLERANCE
+
+
+def test_down_goes_from_the_upper_to_the_lower_plate(
+    robot: RobotModel, solutions: dict[str, TransitionSolution]
+) -> None:
+    """All four feet on the upper plate at the start of *down*, on the lower one at its end;
+    *up* is the reverse, ending exactly in *down*'s start pose."""
+    knots = KnotFunctions(robot)
+    spacing = ManwayScene().spacing
+    down, up = solutions["down"], solutions["up"]
+    np.testing.assert_allclose(knots.contact_points_numeric(down.q[0])[2, :4], 0.0, atol=1e-6)
+    np.testing.assert_allclose(knots.contact_points_numeric(down.q[-1])[2, :4], -spacing, atol=1e-6)
+    np.testing.assert_allclose(up.q[0], down.q[-1], atol=1e-9)
+    wheel = robot.joint_q_index("arm_wheel_joint")
+    keep = [i for i in range(robot.nq) if i != wheel]
+    np.testing.assert_allclose(up.q[-1][keep], down.q[0][keep], atol=1e-6)
+
+
+def test_dynamics_hold_at_every_knot(robot: RobotModel, down: TransitionSolution) -> None:
+    data = robot.model.createData()
+    for phase, _, q, v, a, tau, f, _ in _phase_knots(down):
+        pin.computeJointJacobians(robot.model, data, q)
+        pin.updateFramePlacements(robot.model, data)
+        residual = pin.rnea(robot.model, data, q, v, a) - robot.selection.T @ tau
+        for c in range(len(CONTACTS)):
+            residual -= _contact_jacobian(robot, data, c).T @ f[c]
+        assert np.abs(residual).max() < 1e-5, phase.name
+        inactive = [i for i, c in enumerate(CONTACTS) if c not in phase.active]
+        assert np.all(f[inactive] == 0.0)
+
+
+def test_trapezoidal_integration(robot: RobotModel, down: TransitionSolution) -> None:
+    start = 0
+    for p, phase in enumerate(down.phases):
+        h = down.knots.durations[p] / phase.n_intervals
+        acc = down.knots.accelerations[p]
+        for k in range(phase.n_intervals):
+            j = start + k
+            q_next = pin.integrate(robot.model, down.q[j], h / 2 * (down.v[j] + down.v[j + 1]))
+            np.testing.assert_allclose(down.q[j + 1], q_next, atol=1e-6)
+            np.testing.assert_allclose(
+                down.v[j + 1], down.v[j] + h / 2 * (acc[k] + acc[k + 1]), atol=1e-6
+            )
+        start += phase.n_intervals
+
+
+def test_friction_limits_and_contacts(robot: RobotModel, down: TransitionSolution) -> None:
+    data = robot.model.createData()
+    scene = ManwayScene()
+    mu = 0.4
+    for phase, _, q, v, _, tau, f, _ in _phase_knots(down):
+        assert np.all(np.abs(tau) <= robot.tau_max + 1e-6)
+        assert np.all(q[7:] >= robot.q_lower - 1e-6) and np.all(q[7:] <= robot.q_upper + 1e-6)
+        assert np.all(np.abs(v[6:]) <= robot.v_max + 1e-6)
+        pin.computeJointJacobians(robot.model, data, q)
+        pin.updateFramePlacements(robot.model, data)
+        for c, name in enumerate(CONTACTS):
+            if name not in phase.active:
+                continue
+            assert f[c, 2] >= -1e-6
+            assert np.hypot(f[c, 0], f[c, 1]) <= mu * f[c, 2] + 1e-6
+            height = 0.0 if phase.surface_of(name) == "upper" else -scene.spacing
+            assert _contact_point(robot, data, c)[2] == pytest.approx(height, abs=1e-6)
+            if name == "wheel":  # rolling without slip: no tangential velocity
+                slip = _contact_jacobian(robot, data, c) @ v
+                assert np.abs(slip[:2]).max() < 1e-6
+
+
+def test_balance_and_clearance(robot: RobotModel, down: TransitionSolution) -> None:
+    data = robot.model.createData()
+    scene = ManwayScene()
+    for phase, _, q, *_ in _phase_knots(down):
+        pin.framesForwardKinematics(robot.model, data, q)
+        com = pin.centerOfMass(robot.model, data, q)[:2]
+        corners = [_contact_point(robot, data, CONTACTS.index(c))[:2] for c in phase.polygon]
+        for a, b in zip(corners, corners[1:] + corners[:1], strict=True):
+            edge = b - a
+            inside = (edge[0] * (com[1] - a[1]) - edge[1] * (com[0] - a[0])) / np.hypot(*edge)
+            assert inside >= 0.02 - 1e-6, phase.name
+        for sphere in COLLISION_SPHERES:
+            if sphere.name.endswith("_foot") or sphere.name == "arm_wheel":
+                continue  # contact spheres touch their plate
+            centre = data.oMf[robot.frame_id(sphere.frame)].act(np.array(sphere.offset))
+            assert centre[2] + scene.spacing >= sphere.radius
+            assert _clearance_to_upper_plate(centre, scene) >= sphere.radius - 1e-6, sphere.name
