@@ -25,7 +25,9 @@ acceleration may jump when a contact is made or broken). At each knot of phase p
 * balance: the CoM's ground projection ``com_margin`` inside every edge of the support
   polygon of the phase's contacts (counter-clockwise, :data:`POLYGON_ORDER`);
 * every collision sphere clear of the plates (:mod:`trajopt.scene`), except the contact's
-  own sphere while it touches;
+  own sphere while it touches, at the knots and at each interval's midpoint
+  ``q_k + (q_{k+1} - q_k) / 2`` (on the manifold): with the near plate extended down to
+  the lower one, this keeps the straight-line motion the player interpolates out of it;
 * joint position, velocity and torque limits, the wheel joint passive (no torque).
 
 Cost: ``sum_p h_p sum_k (w_tau |tau/tau_max|^2 + w_f |f/mg|^2 + w_a |a|^2)
@@ -232,6 +234,10 @@ def build_transition_problem(
                 if not static and k == 0 and p > 0:
                     rows = [2] if c == "wheel" else [0, 1, 2]
                     opti.subject_to(Pdot[rows, ci] == 0)
+            for c, plate in _swinging_near_plate(phases, p, k):
+                ci = CONTACTS.index(c)
+                height = 0 if plate == "upper" else -spacing
+                opti.subject_to(P[2, ci] >= height + cfg.swing_lift)
             _balance(opti, knots, phase, P, qj, cfg.com_margin)
             e = TAU[:, k]
             w = 0.5 if k in (0, n) else 1.0
@@ -260,6 +266,12 @@ def build_transition_problem(
         clearance = knots.collision(Q[:, j], geometry, cfg.collision_margin)
         rows = [i for i, name in enumerate(sphere_names) if not _in_contact(name, touching[j])]
         opti.subject_to(cs.vec(clearance[rows, :]) >= 0)
+        if not static and j + 1 < n_knots:  # the interval's midpoint on the manifold
+            q_mid = knots.integrate(Q[:, j], 0.5 * knots.difference(Q[:, j], Q[:, j + 1]))
+            clearance = knots.collision(q_mid, geometry, cfg.collision_margin)
+            both = touching[j] & touching[j + 1]
+            rows = [i for i, name in enumerate(sphere_names) if not _in_contact(name, both)]
+            opti.subject_to(cs.vec(clearance[rows, :]) >= 0)
         if static and j > 0:
             opti.subject_to(cs.sumsqr(Q[3:7, j]) == 1)
         if static and j + 1 < n_knots:
@@ -278,6 +290,26 @@ def stance_of_key(problem: TransitionProblem, contact: str, phase: int) -> tuple
         if (contact, p) in problem.stance_points:
             return (contact, p)
     raise KeyError(f"{contact} has no stance point in phase {phase}")
+
+
+def _swinging_near_plate(phases: tuple[Phase, ...], p: int, k: int) -> list[tuple[str, str]]:
+    """(contact, plate) for contacts that left that plate one knot ago or land on it next.
+
+    They must be ``swing_lift`` above that plate there, so that the straight line to the
+    contact knot (how the player interpolates) does not cut through the plate's edge.
+    """
+    phase, n = phases[p], phases[p].n_intervals
+    out = []
+    if n < 2:
+        return out
+    for c in CONTACTS:
+        if c in phase.active:
+            continue
+        if k == 1 and p > 0 and c in phases[p - 1].active:
+            out.append((c, phases[p - 1].surface_of(c)))
+        if k == n - 1 and p + 1 < len(phases) and c in phases[p + 1].active:
+            out.append((c, phases[p + 1].surface_of(c)))
+    return out
 
 
 def _continues(phases: tuple[Phase, ...], p: int, contact: str) -> bool:

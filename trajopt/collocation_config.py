@@ -26,6 +26,8 @@ class CollocationConfig:
         weight_smoothness: [-] weight of sum ||(tau_k+1 - tau_k) / tau_max||^2.
         weight_posture: [-] weight of the final legs' distance to the nominal stance [rad^-2].
         weight_duration: [1/s] weight of the total duration.
+        swing_lift: [m] height above its plate of a contact one knot after lift-off and
+            one knot before touch-down.
         ready_feet_spacing: [m] with a free ("ready") start pose, each front foot at least
             this far ahead of the rear foot on its side.
     """
@@ -46,3 +48,4 @@ class CollocationConfig:
     weight_posture: float = 1.0
     weight_duration: float = 0.01
     ready_feet_spacing: float = 0.2
+    swing_lift: float = 0.03

@@ -23,6 +23,7 @@ from trajopt.transitions import transition_specs
 pytestmark = pytest.mark.slow
 COARSE = 0.5  # [-] resolution factor of the CI solve
 TOLERANCE = 1e-6  # [SI] constraint violation accepted at the solution
+FORCE_TOLERANCE = 1e-4  # [N] forces are NLP variables scaled by m g ~ 160 N
 
 
 @pytest.fixture(scope="module")
@@ -157,8 +158,8 @@ def test_friction_limits_and_contacts(robot: RobotModel, down: TransitionSolutio
         for c, name in enumerate(CONTACTS):
             if name not in phase.active:
                 continue
-            assert f[c, 2] >= -1e-6
-            assert np.hypot(f[c, 0], f[c, 1]) <= mu * f[c, 2] + 1e-6
+            assert f[c, 2] >= -FORCE_TOLERANCE
+            assert np.hypot(f[c, 0], f[c, 1]) <= mu * f[c, 2] + FORCE_TOLERANCE
             height = 0.0 if phase.surface_of(name) == "upper" else -scene.spacing
             assert _contact_point(robot, data, c)[2] == pytest.approx(height, abs=1e-6)
             if name == "wheel":  # rolling without slip: no tangential velocity

@@ -1,7 +1,8 @@
 """Physics acceptance: the committed transitions played in MuJoCo by the transition controller.
 
 Controller (the paper's transition stack): joint PD on the trajectory's ``q_d, v_d`` plus the
-**optimised torque** ``tau_ff`` as feed-forward,
+**optimised torque** ``tau_ff`` as feed-forward (gravity compensation alone cannot set how
+the load is shared between the feet and the wheel),
 
     tau = tau_ff + Kp (q_d - q) + Kd (v_d - v),
 
@@ -22,10 +23,12 @@ from models import RobotModel, default_column
 from player.mujoco_backend import MujocoBackend
 
 pytestmark = pytest.mark.slow
-KP_JOINT = 80.0  # [N m / rad] revolute joints
-KD_JOINT = 2.0  # [N m s / rad]
-KP_SCREW = 4000.0  # [N / m] lead screw
-KD_SCREW = 200.0  # [N s / m]
+KP_LEG = 300.0  # [N m / rad] leg joints: stiff, the closed chains through the feet
+KD_LEG = 5.0  # [N m s / rad]
+KP_ARM = 40.0  # [N m / rad] arm yaw, pitch, wrist: compliant, so the feed-forward
+KD_ARM = 1.0  # [N m s / rad]   torque sets the wheel's load, not millimetre errors
+KP_SCREW = 2000.0  # [N / m] lead screw
+KD_SCREW = 100.0  # [N s / m]
 SETTLE = 1.0  # [s] at the final reference after the trajectory ends
 
 
@@ -64,9 +67,19 @@ def play_in_mujoco(name: str) -> Playback:
     mujoco.mj_forward(model, data)
     q_idx = np.array([robot.joint_q_index(n) for n in robot.actuated_joint_names])
     v_idx = robot.actuated_v_indices
-    screw = np.array([n == "arm_extend_joint" for n in robot.actuated_joint_names])
-    kp = np.where(screw, KP_SCREW, KP_JOINT)
-    kd = np.where(screw, KD_SCREW, KD_JOINT)
+    names = robot.actuated_joint_names
+    kp = np.array(
+        [
+            KP_SCREW if n == "arm_extend_joint" else KP_ARM if n.startswith("arm") else KP_LEG
+            for n in names
+        ]
+    )
+    kd = np.array(
+        [
+            KD_SCREW if n == "arm_extend_joint" else KD_ARM if n.startswith("arm") else KD_LEG
+            for n in names
+        ]
+    )
     trunk = model.geom("trunk").id if _has_geom(model, "trunk") else None
     trunk_body = model.body("trunk").id
     worst_ratio, worst_error, touched = 0.0, 0.0, False
