@@ -30,11 +30,18 @@ class CollisionSphere:
     radius: float
 
 
+# [m] radius of the six trunk balls. They reach up to 3 cm short of the box's corners,
+# which the 2.5 cm collision margin almost covers: in MuJoCo a trunk corner grazes the far
+# plate (0.04 mm) during rear_down. Fatter balls (0.075 m) made the NLP harder and the
+# MuJoCo playback worse, so they stay 0.06 m until corner balls are added.
+TRUNK_R = 0.06
+
+
 def _trunk() -> list[CollisionSphere]:
     spheres = []
     for label, x in (("rear", -0.09), ("mid", 0.0), ("front", 0.09)):
         for side, y in (("left", 0.045), ("right", -0.045)):
-            spheres.append(CollisionSphere(f"trunk_{label}_{side}", "trunk", (x, y, 0.0), 0.06))
+            spheres.append(CollisionSphere(f"trunk_{label}_{side}", "trunk", (x, y, 0.0), TRUNK_R))
     return spheres
 
 

@@ -25,9 +25,10 @@ acceleration may jump when a contact is made or broken). At each knot of phase p
 * balance: the CoM's ground projection ``com_margin`` inside every edge of the support
   polygon of the phase's contacts (counter-clockwise, :data:`POLYGON_ORDER`);
 * every collision sphere clear of the plates (:mod:`trajopt.scene`), except the contact's
-  own sphere while it touches, at the knots and at each interval's midpoint
-  ``q_k + (q_{k+1} - q_k) / 2`` (on the manifold): with the near plate extended down to
-  the lower one, this keeps the straight-line motion the player interpolates out of it;
+  own sphere while it touches, at the knots and at each interval's midpoint as the player
+  interpolates it (positions and joints linear, the quaternion slerped, i.e. normalised
+  mean): with the near and side plates extended down to the lower one, this keeps the
+  interpolated motion out of them;
 * joint position, velocity and torque limits, the wheel joint passive (no torque).
 
 Cost: ``sum_p h_p sum_k (w_tau |tau/tau_max|^2 + w_f |f/mg|^2 + w_a |a|^2)
@@ -266,8 +267,8 @@ def build_transition_problem(
         clearance = knots.collision(Q[:, j], geometry, cfg.collision_margin)
         rows = [i for i, name in enumerate(sphere_names) if not _in_contact(name, touching[j])]
         opti.subject_to(cs.vec(clearance[rows, :]) >= 0)
-        if not static and j + 1 < n_knots:  # the interval's midpoint on the manifold
-            q_mid = knots.integrate(Q[:, j], 0.5 * knots.difference(Q[:, j], Q[:, j + 1]))
+        if not static and j + 1 < n_knots:  # the interval's midpoint, as the player samples
+            q_mid = _midpoint(Q[:, j], Q[:, j + 1])
             clearance = knots.collision(q_mid, geometry, cfg.collision_margin)
             both = touching[j] & touching[j + 1]
             rows = [i for i, name in enumerate(sphere_names) if not _in_contact(name, both)]
@@ -310,6 +311,13 @@ def _swinging_near_plate(phases: tuple[Phase, ...], p: int, k: int) -> list[tupl
         if k == n - 1 and p + 1 < len(phases) and c in phases[p + 1].active:
             out.append((c, phases[p + 1].surface_of(c)))
     return out
+
+
+def _midpoint(q0: cs.MX, q1: cs.MX) -> cs.MX:
+    """Configuration halfway between two knots as the library sampler interpolates it."""
+    mean = (q0 + q1) / 2
+    quat = mean[3:7] / cs.sqrt(cs.sumsqr(mean[3:7]))
+    return cs.vertcat(mean[0:3], quat, mean[7:])
 
 
 def _continues(phases: tuple[Phase, ...], p: int, contact: str) -> bool:

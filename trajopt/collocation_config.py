@@ -35,7 +35,7 @@ class CollocationConfig:
     friction: float = 0.4
     normal_force_max: float = 400.0
     com_margin: float = 0.02
-    collision_margin: float = 0.01
+    collision_margin: float = 0.025
     edge_margin: float = 0.03
     axle_tilt_max: float = 0.05
     fork_tilt_max: float = 0.5

@@ -11,10 +11,11 @@ Solids (all in the transition frame):
 
 * upper plate: the slab ``z in [-t, 0]`` outside the hole ``|x| < w/2, |y| < L/2``, written
   as four boxes (near edge ``x < -w/2``, far edge ``x > w/2``, two sides) extending
-  ``EXTENT`` beyond the hole. The near box is extended down to the lower plate
-  (``z in [-s, 0]``): the robot never goes back under the plate it leaves, which is
-  conservative and stops the optimiser from tunnelling a sphere through the 6 mm plate
-  between two knots (collisions are only checked at the knots);
+  ``EXTENT`` beyond the hole. The near and side boxes are extended down to the lower
+  plate (``z in [-s, 0]``): the robot never goes back under the plate it leaves, nor
+  under the hole's long sides, which is conservative and stops the optimiser from
+  tunnelling a sphere through the 6 mm plate between two checks; only the far part stays
+  a thin slab (the robot ends standing under it);
 * lower plate: the half-space ``z < -s``. Assumption: the lower tray's own manway (on the
   other side of the column) is farther than ``lower_plate_solid_from`` behind the hole's
   centre, so the lower plate is solid for ``x >= lower_plate_solid_from``;
@@ -101,8 +102,8 @@ def upper_plate_boxes(geometry: cs.SX | cs.MX) -> list[tuple[cs.SX, cs.SX]]:
     s = geometry[0]
     near = (cs.vertcat(-w / 2 - EXTENT / 2, 0, -s / 2), cs.vertcat(EXTENT / 2, EXTENT, s / 2))
     far = (cs.vertcat(w / 2 + EXTENT / 2, 0, zc), cs.vertcat(EXTENT / 2, EXTENT, zh))
-    left = (cs.vertcat(0, L / 2 + EXTENT / 2, zc), cs.vertcat(w / 2, EXTENT / 2, zh))
-    right = (cs.vertcat(0, -L / 2 - EXTENT / 2, zc), cs.vertcat(w / 2, EXTENT / 2, zh))
+    left = (cs.vertcat(0, L / 2 + EXTENT / 2, -s / 2), cs.vertcat(w / 2, EXTENT / 2, s / 2))
+    right = (cs.vertcat(0, -L / 2 - EXTENT / 2, -s / 2), cs.vertcat(w / 2, EXTENT / 2, s / 2))
     return [near, far, left, right]
 
 

@@ -76,14 +76,18 @@ def _feet(front: str | None, rear: str | None) -> dict[str, str]:
 
 
 def down_phases() -> tuple[Phase, ...]:
-    """The contact schedule of *down* (full resolution)."""
+    """The contact schedule of *down* at the library's resolution (20 intervals, ~0.5 s).
+
+    Twice as many intervals converge too but take ~10 min on two cores (IPOPT iterations
+    of ~2.5 s); this resolution solves in ~1.5 min and plays in MuJoCo.
+    """
     return (
-        Phase("reach", _feet("upper", "upper"), False, 8, (1.5, 5.0)),
-        Phase("load_wheel", _feet("upper", "upper"), True, 4, (0.4, 2.0)),
-        Phase("front_down", _feet(None, "upper"), True, 10, (1.0, 5.0)),
-        Phase("bridge", _feet("lower", "upper"), True, 4, (0.4, 2.0)),
-        Phase("rear_down", _feet("lower", None), True, 10, (1.0, 5.0)),
-        Phase("stand", _feet("lower", "lower"), True, 5, (0.5, 3.0)),
+        Phase("reach", _feet("upper", "upper"), False, 4, (1.5, 5.0)),
+        Phase("load_wheel", _feet("upper", "upper"), True, 2, (0.4, 2.0)),
+        Phase("front_down", _feet(None, "upper"), True, 5, (1.0, 5.0)),
+        Phase("bridge", _feet("lower", "upper"), True, 2, (0.4, 2.0)),
+        Phase("rear_down", _feet("lower", None), True, 5, (1.0, 5.0)),
+        Phase("stand", _feet("lower", "lower"), True, 2, (0.5, 3.0)),
     )
 
 

@@ -21,7 +21,7 @@ from trajopt.solution import TransitionSolution
 from trajopt.transitions import transition_specs
 
 pytestmark = pytest.mark.slow
-COARSE = 0.5  # [-] resolution factor of the CI solve
+RESOLUTION = 1.0  # [-] the library's own (coarse: 20 intervals over ~10 s), solved from scratch
 TOLERANCE = 1e-6  # [SI] constraint violation accepted at the solution
 FORCE_TOLERANCE = 1e-4  # [N] forces are NLP variables scaled by m g ~ 160 N
 
@@ -35,7 +35,7 @@ def robot() -> RobotModel:
 def solutions(robot: RobotModel) -> dict[str, TransitionSolution]:
     knots = KnotFunctions(robot)
     specs = transition_specs()
-    config = PipelineConfig(COARSE)
+    config = PipelineConfig(RESOLUTION)
     _, down = solve_down(robot, knots, ManwayScene(), specs["down"], config)
     up = solve_up(robot, knots, ManwayScene(), specs["up"], down, config)
     return {"down": down, "up": up}
