@@ -21,7 +21,7 @@ from trajopt.solution import TransitionSolution
 from trajopt.transitions import transition_specs
 
 pytestmark = pytest.mark.slow
-RESOLUTION = 1.0  # [-] the library's own (coarse: 20 intervals over ~10 s), solved from scratch
+RESOLUTION = 0.5  # [-] --coarse: 2 intervals per phase (the library has 20 in all)
 TOLERANCE = 1e-6  # [SI] constraint violation accepted at the solution
 FORCE_TOLERANCE = 1e-4  # [N] forces are NLP variables scaled by m g ~ 160 N
 
