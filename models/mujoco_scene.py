@@ -208,19 +208,19 @@ def add_column(spec: mujoco.MjSpec, column: ColumnGeometry) -> None:
             )
     # The shell of the column, for the eye and the camera only.
     n_wall = 32
-    top = column.trays[0].height + column.tray_spacing
-    bottom = column.trays[-1].height - column.tray_spacing
+    wall_top = column.trays[0].height + column.tray_spacing  # [m]
+    wall_bottom = column.trays[-1].height - column.tray_spacing  # [m]
     wall_radius = column.tray_radius + 0.01
     for k in range(n_wall):
         angle = 2 * math.pi * k / n_wall
         world.add_geom(
             name=f"wall{k}",
             type=mujoco.mjtGeom.mjGEOM_BOX,
-            size=[0.005, wall_radius * math.tan(math.pi / n_wall), (top - bottom) / 2],
+            size=[0.005, wall_radius * math.tan(math.pi / n_wall), (wall_top - wall_bottom) / 2],
             pos=[
                 column.center[0] + wall_radius * math.cos(angle),
                 column.center[1] + wall_radius * math.sin(angle),
-                (top + bottom) / 2,
+                (wall_top + wall_bottom) / 2,
             ],
             quat=_rpy_to_quat_wxyz((0.0, 0.0, angle)).tolist(),
             contype=0,
@@ -232,7 +232,7 @@ def add_column(spec: mujoco.MjSpec, column: ColumnGeometry) -> None:
         name="floor",
         type=mujoco.mjtGeom.mjGEOM_PLANE,
         size=[3, 3, 0.1],
-        pos=[column.center[0], column.center[1], bottom],
+        pos=[column.center[0], column.center[1], wall_bottom],
         rgba=[0.3, 0.3, 0.3, 1],
         contype=WORLD_CONTYPE,
         conaffinity=WORLD_CONAFFINITY,
@@ -240,7 +240,7 @@ def add_column(spec: mujoco.MjSpec, column: ColumnGeometry) -> None:
     )
     world.add_light(
         name="top_light",
-        pos=[column.center[0], column.center[1], top],
+        pos=[column.center[0], column.center[1], wall_top],
         dir=[0, 0, -1],
         diffuse=[0.8, 0.8, 0.8],
     )

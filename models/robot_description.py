@@ -222,7 +222,7 @@ def _add_link(robot: ET.Element, joint: ArmJoint) -> None:
         element = ET.SubElement(link, tag)
         ET.SubElement(element, "origin", xyz=_fmt(joint.com), rpy=_fmt(rpy))
         shape = ET.SubElement(element, "geometry")
-        ET.SubElement(shape, geometry[0], **geometry[1])
+        ET.SubElement(shape, geometry[0], attrib=geometry[1])
         if tag == "visual":
             ET.SubElement(element, "material", name="arm_orange")
 
