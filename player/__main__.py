@@ -19,15 +19,13 @@ def _walk_route(column_file: str, log_path: str, time_per_waypoint: float) -> in
     from player.locomotion.route import default_route
     from player.logging import McapLogger
     from player.mujoco_backend import MujocoBackend
-    from player.safety import SafetyFilter, SafetyFilterConfig
+    from player.safety import SafetyFilter
 
     column = load_column(column_file)
     robot = RobotModel()
     backend = MujocoBackend(column, robot)
     state = backend.reset()
-    safety = SafetyFilter.from_column(
-        column, 0, SafetyFilterConfig(velocity_min=(-0.03, -0.03), velocity_max=(0.03, 0.03))
-    )
+    safety = SafetyFilter.from_column(column, 0)
     walker = QuasiStaticWalker(robot, column, 0, safety)
     controller = WholeBodyController(robot, friction=column.friction, dt=backend.dt)
     controller.reset(state)
@@ -52,6 +50,7 @@ def _walk_route(column_file: str, log_path: str, time_per_waypoint: float) -> in
                     return 1
                 state = backend.step(tau)
                 f = walker.last_filter
+                assert f is not None  # set by update()
                 log.log_sample(
                     "/state",
                     state.time,
@@ -64,10 +63,12 @@ def _walk_route(column_file: str, log_path: str, time_per_waypoint: float) -> in
                 )
                 if walker.standing and np.linalg.norm(walker.phi - goal) < 0.01:
                     break
-            error = float(np.linalg.norm(state.q[:2] - goal))
+            distance = float(np.linalg.norm(state.q[:2] - goal))
+            last = walker.last_filter
+            barriers = "" if last is None else f", h1 = {last.h1:.3f}, h2 = {last.h2:.3f}"
             print(
-                f"   reached in {state.time:6.1f} s sim: base {1000 * error:.0f} mm from "
-                f"the goal, h1 = {walker.last_filter.h1:.3f}, h2 = {walker.last_filter.h2:.3f}",
+                f"   reached in {state.time:6.1f} s sim: base {1000 * distance:.0f} mm from "
+                f"the goal{barriers}",
                 flush=True,
             )
         log.event(state.time, "done")
@@ -92,7 +93,7 @@ def main(argv: list[str] | None = None) -> int:
     mission.add_argument(
         "--time-per-waypoint",
         type=float,
-        default=60.0,
+        default=90.0,
         help="simulated time allowed per waypoint [s]",
     )
     args = parser.parse_args(argv)

@@ -42,6 +42,8 @@ class WalkerConfig:
     arrival_speed: float = 0.005  # [m/s] below this filtered speed the goal counts as reached
     settled_foot_error: float = 0.06  # [m] feet this close to nominal: stop stepping
     max_sway: float = 0.05  # [m] if the body would sway further from phi, phi waits
+    max_speed: float = 0.028  # [m/s] |nu| the gait's steps can follow (scaled down beyond)
+    max_shift_speed: float = 0.08  # [m/s] mean body speed of a shift; longer shifts last longer
     planner: FootstepPlannerConfig = FootstepPlannerConfig()
 
 
@@ -63,6 +65,7 @@ class QuasiStaticWalker:
 
     Attributes:
         phi: [m] (2,) the filter's base point, world x-y.
+        velocity: [m/s] (2,) the command applied to phi: the filter's, scaled to max_speed.
         sway: [m] (2,) body offset from phi.
         footholds: [m] (4, 3) foot-sphere centres of the stance feet (FL, FR, RL, RR).
         stance: (4,) which feet are down.
@@ -89,6 +92,7 @@ class QuasiStaticWalker:
         self._data = robot.model.createData()
         self._foot_ids = [robot.frame_id(f) for f in robot.foot_frames]
         self.phi = np.zeros(2)
+        self.velocity = np.zeros(2)  # [m/s] nu applied to phi (filtered, speed-limited)
         self.sway = np.zeros(2)
         self.yaw = 0.0
         self.footholds = np.zeros((4, 3))
@@ -102,6 +106,7 @@ class QuasiStaticWalker:
         self._com_offset = np.zeros(2)  # [m] CoM minus base origin, world x-y
         self._base3 = np.zeros(3)
         self._waiting = False
+        self._shift_now = self.shift_duration  # [s] duration of the current shift
 
     # -------------------------------------------------------------------------- set-up
     def start(self, state: RobotState, dt: float) -> None:
@@ -118,7 +123,13 @@ class QuasiStaticWalker:
         rotation = pin.Quaternion(state.q[3:7]).toRotationMatrix()
         self.yaw = math.atan2(rotation[1, 0], rotation[0, 0])
         self.last_filter = None
+        self.velocity[:] = 0.0
         self._begin_shift(state.time)
+
+    def _measured_foot(self, state: RobotState, leg: int) -> np.ndarray:
+        """[m] (3,) foot-sphere centre of ``leg`` at the measured configuration, world."""
+        pin.framesForwardKinematics(self.robot.model, self._data, state.q)
+        return self._data.oMf[self._foot_ids[leg]].translation.copy()
 
     def nominal_footholds(self) -> np.ndarray:
         """[m] (4, 2) where the feet stand, under the thighs, for the base at phi."""
@@ -138,6 +149,8 @@ class QuasiStaticWalker:
             self._waiting = False
             self.last_plan = None
             self._sway_target[:] = 0.0
+            travel = float(np.hypot(*self._sway_start))
+            self._shift_now = max(self.shift_duration, travel / self.config.max_shift_speed)
             return
         self._base3[:2] = self.phi
         self._base3[2] = self.plate_height + self.config.base_height
@@ -148,6 +161,8 @@ class QuasiStaticWalker:
         self._waiting = bool(np.hypot(*self._sway_target) > self.config.max_sway)
         if self._waiting:
             self._sway_target[:] = plan.body_shift_target_in_world - self._com_offset - self.phi
+        travel = float(np.hypot(*(self._sway_target - self._sway_start)))
+        self._shift_now = max(self.shift_duration, travel / self.config.max_shift_speed)
 
     def _settled(self, nu: np.ndarray) -> bool:
         """Goal reached (filtered speed ~0) and every foot near its nominal foothold."""
@@ -162,9 +177,8 @@ class QuasiStaticWalker:
         return self.last_plan is None and float(np.abs(self.sway).max()) < 1e-4
 
     def _last_velocity(self) -> np.ndarray:
-        if self.last_filter is None:
-            return np.zeros(2)
-        return np.array((self.last_filter.velocity_x, self.last_filter.velocity_y))
+        """[m/s] (2,) the velocity applied to phi on the last tick."""
+        return self.velocity.copy()
 
     # --------------------------------------------------------------------------- each tick
     def update(self, state: RobotState, goal_in_world: np.ndarray) -> WholeBodyReference:
@@ -173,14 +187,21 @@ class QuasiStaticWalker:
         result = self.filter.solve(self.phi, goal_in_world)
         self.last_filter = result
         nu_x, nu_y = result.velocity_x, result.velocity_y
+        speed = math.hypot(nu_x, nu_y)
+        if speed > self.config.max_speed:
+            # Scaling a safe command towards zero keeps both CBF conditions (h >= 0):
+            # grad h . (s nu) >= -s alpha h >= -alpha h for 0 <= s <= 1.
+            scale = self.config.max_speed / speed
+            nu_x, nu_y = nu_x * scale, nu_y * scale
         if self._waiting:
             nu_x = nu_y = 0.0  # the feet lag behind phi: let them catch up first
+        self.velocity[0], self.velocity[1] = nu_x, nu_y
         self.phi[0] += nu_x * self.dt
         self.phi[1] += nu_y * self.dt
 
         elapsed = time - self._phase_start
         plan = self.last_plan
-        if not self._swinging and elapsed >= self.shift_duration:
+        if not self._swinging and elapsed >= self._shift_now:
             if plan is None:
                 self._begin_shift(time)  # standing: look again whether to step
             else:
@@ -188,8 +209,10 @@ class QuasiStaticWalker:
                 self._phase_start = time
                 self.stance[plan.leg_index] = False
             elapsed = 0.0
-        elif self._swinging and elapsed >= self.swing_duration:
-            self.footholds[plan.leg_index] = plan.target_foot_in_world
+        elif self._swinging and plan is not None and elapsed >= self.swing_duration:
+            # Hold the foot where it really landed: a stance foot away from its true
+            # foothold would be dragged by the contact constraint.
+            self.footholds[plan.leg_index] = self._measured_foot(state, plan.leg_index)
             self._begin_shift(time)
             elapsed = 0.0
         plan = self.last_plan
@@ -198,15 +221,15 @@ class QuasiStaticWalker:
         if self._swinging:
             self.sway[:] = self._sway_target
         else:
-            blend, rate = _smoothstep(elapsed / self.shift_duration)
+            blend, rate = _smoothstep(elapsed / self._shift_now)
             delta = self._sway_target - self._sway_start
             self.sway[:] = self._sway_start + blend * delta
-            sway_rate = rate / self.shift_duration * delta
+            sway_rate = rate / self._shift_now * delta
 
         feet = self.footholds.copy()
         feet_velocity = np.zeros((4, 3))
         feet_acceleration = np.zeros((4, 3))
-        if self._swinging:
+        if self._swinging and plan is not None:
             leg = plan.leg_index
             p, v, a = plan.swing.sample(elapsed)
             feet[leg], feet_velocity[leg], feet_acceleration[leg] = p, v, a

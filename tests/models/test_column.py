@@ -86,7 +86,7 @@ def with_tray_line(replace_from: str, replace_to: str, tmp_path):
         ("friction = 0.4", "friction = -0.4", "friction"),
         ("n_trays = 3", "n_trays = 4", "n_trays"),
         (
-            'robot_start = ["-16 in", "0 in", "0 deg"]',
+            'robot_start = ["-22 in", "0 in", "0 deg"]',
             'robot_start = ["10 in", "0 in", "0 deg"]',
             "robot_start",
         ),

@@ -15,11 +15,12 @@ from player.control import WholeBodyController
 from player.locomotion import QuasiStaticWalker
 from player.locomotion.route import default_route
 from player.mujoco_backend import MujocoBackend
-from player.safety import SafetyFilter, SafetyFilterConfig
+from player.safety import SafetyFilter
 
 WAYPOINT_TOLERANCE = 0.05  # [m]
 MANWAY_BUFFER = 0.05  # [m] footholds stay this far outside the manway box
-TIME_PER_WAYPOINT = 60.0  # [s] simulated time allowed for each leg of the route
+LANDING_ERROR = 0.015  # [m] allowed distance of a landed foot from its planned foothold
+TIME_PER_WAYPOINT = 90.0  # [s] simulated time allowed for each leg of the route
 
 
 def roll_pitch(quat_xyzw):
@@ -30,22 +31,18 @@ def roll_pitch(quat_xyzw):
 
 
 @pytest.mark.slow
-@pytest.mark.skip(reason="walker not yet robust: falls on the way to waypoint 3 in the "
-                  "pytest run (passes as a script); see the issue 4 note")
 def test_walks_waypoints_safely():
     column = default_column()
     robot = RobotModel()
     backend = MujocoBackend(column, robot)
     state = backend.reset()
-    safety = SafetyFilter.from_column(
-        column, 0, SafetyFilterConfig(velocity_min=(-0.03, -0.03), velocity_max=(0.03, 0.03))
-    )
+    safety = SafetyFilter.from_column(column, 0)
     walker = QuasiStaticWalker(robot, column, 0, safety)
     controller = WholeBodyController(robot, friction=column.friction, dt=backend.dt)
     controller.reset(state)
     walker.start(state, backend.dt)
 
-    errors, footholds = [], []
+    errors, footholds, landed = [], [], []
     worst_h1 = worst_h2 = math.inf
     worst_tilt = 0.0
     max_tau_ratio = 0.0
@@ -58,6 +55,7 @@ def test_walks_waypoints_safely():
             if walker.last_plan is not None and walker.last_plan is not plan:
                 plan = walker.last_plan
                 footholds.append(plan.target_foot_in_world[:2].copy())
+                landed.extend(walker.footholds[:, :2].copy())
             tau = controller.compute(state, reference)
             max_tau_ratio = max(max_tau_ratio, float(np.max(np.abs(tau) / robot.tau_max)))
             state = backend.step(tau)
@@ -72,5 +70,7 @@ def test_walks_waypoints_safely():
     assert worst_tilt < 0.2
     assert max_tau_ratio <= 1.0 + 1e-9
     assert len(footholds) > 20
-    for xy in footholds:
+    for xy in footholds:  # planned: the 5 cm buffer exactly
         assert column.is_on_plate(0, xy, margin=MANWAY_BUFFER - 1e-6), xy
+    for xy in landed:  # where the feet really stood: within LANDING_ERROR of the plan
+        assert column.is_on_plate(0, xy, margin=MANWAY_BUFFER - LANDING_ERROR), xy

@@ -162,10 +162,9 @@ def test_manway_half_out_of_view_is_never_a_wrong_rectangle(
             assert "out of view" in result.reason or "samples" in result.reason
 
 
-def test_robot_start_pose_is_not_found_or_right(default_scene: Scene) -> None:
-    """From ``column.robot_start`` the hole's near edge is 0.46 m from the camera, inside
-    the sensor's 0.5 m minimum range: with the current camera mount nothing is found;
-    with any mount, nothing wrong is."""
+def test_manway_is_found_from_the_robot_start_pose(default_scene: Scene) -> None:
+    """The mission's first search happens at ``column.robot_start`` (0.80 m from the
+    manway's centre, facing it): every detection there finds the manway, within 2 cm."""
     x, y, yaw = default_scene.column.robot_start
     view = default_scene.view(x, y, yaw)
     detector = ManwayDetector.from_column(
@@ -175,7 +174,8 @@ def test_robot_start_pose_is_not_found_or_right(default_scene: Scene) -> None:
     truth = default_scene.column.manway_vertices_in_world(0)
     for _ in range(5):
         result = detector.detect(noise.apply(view.clean), view.transform_camera_to_world)
-        assert not result.found or vertex_error(result.vertices_in_world, truth) < TOLERANCE
+        assert result.found, result
+        assert vertex_error(result.vertices_in_world, truth) < TOLERANCE
 
 
 def test_heavy_dropout_lowers_confidence_and_never_misleads(default_scene: Scene) -> None:
