@@ -36,9 +36,10 @@ view: $(STAMP)  ## animate a library trajectory in Meshcat: make view NAME=down
 bench: $(STAMP)  ## run the benchmarks: prints a table, writes bench/results.json
 	$(PY) -m bench
 
-lint: $(STAMP)  ## ruff check and format check
+lint: $(STAMP)  ## ruff check, ruff format check, mypy on the runtime packages
 	$(PY) -m ruff check .
 	$(PY) -m ruff format --check .
+	$(PY) -m mypy models library player
 
 format: $(STAMP)  ## apply ruff's formatting and safe fixes
 	$(PY) -m ruff format .

@@ -131,7 +131,7 @@ def write_unvalidated(trajectory: Trajectory, path: Path) -> None:
     temporary = path.with_name(f".{path.name}.tmp")
     try:
         with temporary.open("wb") as stream:
-            np.savez_compressed(stream, **members)
+            np.savez_compressed(stream, **members)  # type: ignore[arg-type]
         os.replace(temporary, path)
     finally:
         temporary.unlink(missing_ok=True)

@@ -27,9 +27,8 @@ import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 from player.gait.exceptions import GaitError
+from player.gait.point import Point
 
 if TYPE_CHECKING:
     from models.column import ColumnGeometry
@@ -100,18 +99,18 @@ class FootholdRegion:
         )
 
     # ----------------------------------------------------------------- tests
-    def in_manway_box(self, position_in_world: np.ndarray) -> bool:
+    def in_manway_box(self, position_in_world: Point) -> bool:
         """Whether x-y [m] lies strictly inside the grown manway box."""
         u, v = self._to_box(float(position_in_world[0]), float(position_in_world[1]))
         return abs(u) < self.half_length and abs(v) < self.half_width
 
-    def in_tray(self, position_in_world: np.ndarray) -> bool:
+    def in_tray(self, position_in_world: Point) -> bool:
         """Whether x-y [m] lies within r_p - epsilon of the tray centre."""
         dx = float(position_in_world[0]) - self.tray_center_in_world[0]
         dy = float(position_in_world[1]) - self.tray_center_in_world[1]
         return math.hypot(dx, dy) <= self.radius * (1.0 + 1e-12)
 
-    def contains(self, position_in_world: np.ndarray) -> bool:
+    def contains(self, position_in_world: Point) -> bool:
         """Whether x-y [m] is a safe foothold."""
         return self.in_tray(position_in_world) and not self.in_manway_box(position_in_world)
 

@@ -39,6 +39,7 @@ import numpy as np
 
 from player.gait.exceptions import GaitError
 from player.gait.leg_geometry import LegGeometry
+from player.gait.point import Point
 
 
 @dataclass(frozen=True, slots=True)
@@ -114,7 +115,7 @@ class LegReach:
         return math.sqrt(max(inner2, 0.0)), math.sqrt(outer2)
 
     def is_reachable(
-        self, leg: int, foot_in_world: np.ndarray, position_base_in_world: np.ndarray, yaw: float
+        self, leg: int, foot_in_world: Point, position_base_in_world: np.ndarray, yaw: float
     ) -> bool:
         """Whether the foot centre [m] (3,) is within the leg's margins."""
         dx, dy, dz = self._local(leg, foot_in_world, position_base_in_world, yaw)
@@ -130,7 +131,7 @@ class LegReach:
         return abs(roll) <= self.roll_ratio * self.geometry.hip_roll_limit + 1e-12
 
     def clamp(
-        self, leg: int, foot_in_world: np.ndarray, position_base_in_world: np.ndarray, yaw: float
+        self, leg: int, foot_in_world: Point, position_base_in_world: np.ndarray, yaw: float
     ) -> tuple[np.ndarray, bool]:
         """Reachable foot centre at the same height; (foot [m] (3,), was clamped)."""
         foot = np.array(foot_in_world, dtype=float)

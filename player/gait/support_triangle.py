@@ -22,6 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from player.gait.point import Point
+
 
 @dataclass(frozen=True, slots=True)
 class SupportTriangle:
@@ -65,7 +67,7 @@ class SupportTriangle:
         )
         return 2.0 * area / perimeter if perimeter > 0.0 else 0.0
 
-    def signed_distances(self, position_in_world: np.ndarray) -> np.ndarray:
+    def signed_distances(self, position_in_world: Point) -> np.ndarray:
         """[m] (3,) distance of a point to each side's line, positive inside."""
         corners = self._corners()
         (ax, ay), (bx, by), (cx, cy) = corners
@@ -79,7 +81,7 @@ class SupportTriangle:
             out[i] = orientation * cross / length if length > 0.0 else -math.inf
         return out
 
-    def stability_margin(self, position_in_world: np.ndarray) -> float:
+    def stability_margin(self, position_in_world: Point) -> float:
         """[m] distance from a point to the nearest side, negative outside."""
         return float(self.signed_distances(position_in_world).min())
 

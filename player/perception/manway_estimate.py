@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -52,7 +53,7 @@ class ManwayEstimate:
 
     @classmethod
     def from_vertices(
-        cls, vertices_in_world: np.ndarray, center_in_tray: tuple[float, float], **fields: float
+        cls, vertices_in_world: np.ndarray, center_in_tray: tuple[float, float], **fields: Any
     ) -> ManwayEstimate:
         """Build from four corners (4, 3) [m] in any cyclic order, counter-clockwise.
 
