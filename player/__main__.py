@@ -4,12 +4,17 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import time
 from pathlib import Path
 
 import numpy as np
 
+os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen depth camera; must precede mujoco
+
+
 from models.column import DEFAULT_COLUMN_FILE, load_column
+from models.mujoco_scene import CAMERA_FOVY, CAMERA_HEIGHT, CAMERA_WIDTH
 from models.robot_model import RobotModel
 
 
@@ -18,7 +23,9 @@ def _walk_route(column_file: str, log_path: str, time_per_waypoint: float) -> in
     from player.locomotion import QuasiStaticWalker
     from player.locomotion.route import default_route
     from player.logging import McapLogger
+    from player.mission import ManwaySearch
     from player.mujoco_backend import MujocoBackend
+    from player.perception import CameraIntrinsics, ManwayEstimate
     from player.safety import SafetyFilter
 
     column = load_column(column_file)
@@ -34,6 +41,39 @@ def _walk_route(column_file: str, log_path: str, time_per_waypoint: float) -> in
     start = time.perf_counter()
     with McapLogger(log_path) as log:
         log.event(state.time, "start", column=column.source)
+        print("-> searching for the manway with the depth camera (100 measurements)", flush=True)
+        intrinsics = CameraIntrinsics.from_fovy(
+            CAMERA_WIDTH, CAMERA_HEIGHT, math.radians(CAMERA_FOVY)
+        )
+        search = ManwaySearch(robot, column, 0, intrinsics)
+        here = walker.phi.copy()
+        result = None
+        while result is None:
+            reference = walker.update(state, here)  # stand still while looking
+            state = backend.step(controller.compute(state, reference))
+            result = search.step(state, backend)
+        if not isinstance(result, ManwayEstimate):
+            log.event(state.time, "manway not found", reason=result.reason)
+            print(f"FAULT: manway not found ({result.reason}); stopping", flush=True)
+            return 1
+        truth = column.manway_vertices_in_world(0)
+        gaps = np.linalg.norm(truth[:, None, :] - result.vertices_in_world[None, :, :2], axis=2)
+        worst = float(gaps.min(axis=1).max())  # [m] each true corner to its nearest estimate
+        safety.set_manway_vertices(result.vertices_in_world[:, :2])
+        log.event(
+            state.time,
+            "manway found",
+            vertices=result.vertices_in_world.ravel(),
+            images=search.images,
+            corner_error=worst,
+        )
+        print(
+            f"   found after {search.images} images ({state.time:.1f} s): size "
+            f"{result.length:.3f} x {result.width:.3f} m; the safety filter now uses the "
+            f"perceived corners (worst {1000 * worst:.1f} mm from the true ones)",
+            flush=True,
+        )
+        plan = None
         for index, goal in enumerate(route):
             name = "transition-ready spot" if index == len(route) - 1 else f"waypoint {index + 1}"
             log.event(state.time, "goal", name=name, goal=goal)
@@ -49,6 +89,9 @@ def _walk_route(column_file: str, log_path: str, time_per_waypoint: float) -> in
                         state = backend.damp()
                     return 1
                 state = backend.step(tau)
+                if walker.last_plan is not None and walker.last_plan is not plan:
+                    plan = walker.last_plan
+                    log.log("/foothold", state.time, leg=plan.leg, target=plan.target_foot_in_world)
                 f = walker.last_filter
                 assert f is not None  # set by update()
                 log.log_sample(
@@ -77,7 +120,7 @@ def _walk_route(column_file: str, log_path: str, time_per_waypoint: float) -> in
     roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
     print(
         f"walked {state.time:.1f} s simulated in {wall:.1f} s wall; final roll "
-        f"{roll:+.3f} rad; log: {log_path}"
+        f"{roll:+.3f} rad; log: {log_path} (picture: python -m player plot {log_path})"
     )
     return 0
 
@@ -96,13 +139,24 @@ def main(argv: list[str] | None = None) -> int:
         default=90.0,
         help="simulated time allowed per waypoint [s]",
     )
+    plot = commands.add_parser("plot", help="draw a mission log as a PNG")
+    plot.add_argument("log", help="MCAP log written by `mission`")
+    plot.add_argument("--column", default=str(DEFAULT_COLUMN_FILE), help="column TOML file")
+    plot.add_argument("--out", default=None, help="PNG to write (default: beside the log)")
     args = parser.parse_args(argv)
+    if args.command == "plot":
+        from player.mission_plot import plot_mission
+
+        out = args.out or str(Path(args.log).with_suffix(".png"))
+        print(f"wrote {plot_mission(args.log, load_column(args.column), out)}")
+        return 0
     print(
-        "PLACEHOLDER: the full mission state machine (search, transitions between trays) "
-        "has not landed yet. This plays its locomotion part in MuJoCo: the robot walks "
-        "the top tray's inspection route around the manway under the CBF safety filter, "
-        "footstep replanning and the whole-body controller, to the transition-ready "
-        "spot.",
+        "PLACEHOLDER: the full mission state machine (pre-motion, transitions between "
+        "trays, post-motion) has not landed yet. This plays its perception and locomotion "
+        "parts in MuJoCo: the robot finds the manway with its depth camera, then walks the "
+        "top tray's inspection route around it under the CBF safety filter (built from the "
+        "perceived corners), footstep replanning and the whole-body controller, to the "
+        "transition-ready spot.",
         flush=True,
     )
     return _walk_route(args.column, args.log, args.time_per_waypoint)

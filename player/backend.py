@@ -30,6 +30,16 @@ class Backend(abc.ABC):
     def damp(self) -> RobotState:
         """Apply the safe damping command for one period and return the new state."""
 
+    def depth_image(self) -> np.ndarray:
+        """The depth camera's latest image (height, width) [m], 0 where a pixel is missing.
+
+        Raises:
+            SensorError: the backend has no depth camera or it failed.
+        """
+        from player.exceptions import SensorError
+
+        raise SensorError(f"{type(self).__name__} has no depth camera")
+
     def close(self) -> None:  # noqa: B027 - optional hook
         """Release the hardware or simulator."""
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -22,6 +23,7 @@ class MujocoBackendConfig:
 
     damping: float = 1.0  # [N m s / rad] joint damping applied by :meth:`MujocoBackend.damp`
     substeps: int = 1  # physics steps per control period
+    camera_seed: int = 0  # seed of the depth camera's noise
 
 
 class MujocoBackend(Backend):
@@ -53,6 +55,25 @@ class MujocoBackend(Backend):
             [self.model.jnt_dofadr[self.model.joint(n).id] for n in robot.actuated_joint_names]
         )
         self._started = False
+        # (renderer, noise model), made on first use: it needs an OpenGL context.
+        self._camera: tuple[Any, Any] | None = None
+
+    def depth_image(self) -> np.ndarray:
+        """A noisy depth image of the robot's camera (Kinect-class noise, see perception)."""
+        if self._camera is None:
+            from player.perception import DepthNoiseModel, DepthRenderer
+
+            renderer = DepthRenderer(self.model)
+            noise = DepthNoiseModel(renderer.intrinsics, seed=self.config.camera_seed)
+            self._camera = (renderer, noise)
+        renderer, noise = self._camera
+        return noise.apply(renderer.render(self.data))
+
+    def close(self) -> None:
+        """Release the depth camera's OpenGL context."""
+        if self._camera is not None:
+            self._camera[0].close()
+            self._camera = None
 
     def reset(self) -> RobotState:
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("stand").id)

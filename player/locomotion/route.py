@@ -13,7 +13,7 @@ TRANSITION_READY_STANDOFF = 0.55  # [m] base centre to manway centre, facing the
 
 
 def default_route(column: ColumnGeometry, tray_index: int = 0) -> list[np.ndarray]:
-    """Waypoints of the default inspection: beside the manway's long side and back round.
+    """Waypoints of the default inspection: beside the manway's long side, back, and round.
 
     The route is written in the manway's frame (u along its long side, w across it, w
     pointing away from the tray centre) so it follows the manway wherever it is placed.
@@ -30,6 +30,7 @@ def default_route(column: ColumnGeometry, tray_index: int = 0) -> list[np.ndarra
     return [
         hole - w * 0.554 + u * 0.35,
         hole + u * along,
+        hole - w * 0.554 + u * 0.50,  # back the way it came: no diagonal past the corner
         hole - w * 0.604 - u * 0.30,
         hole - w * TRANSITION_READY_STANDOFF,
     ]

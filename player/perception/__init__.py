@@ -16,10 +16,10 @@ Typical use, in simulation::
 
 Where it works (default camera mount: 0.16 m ahead of and 0.075 m above the trunk centre,
 pitched 0.55 rad down; NFOV-like 320x288, fovy 65 deg, 0.5 m minimum range): with the
-base 0.8..1.0 m from the manway's centre, facing it within about +-0.2 rad. Closer, the
-hole's near edge falls inside the 0.5 m minimum range or behind the front thighs; from
-``column.robot_start`` of the default column (0.66 m away) the detector says
-``ManwayNotFound``. At +-0.3 rad a long side leaves the image.
+base 0.8..1.0 m from the manway's centre, facing it within about +-0.2 rad (the default
+column's ``robot_start`` is 0.80 m away). Closer, the hole's near edge falls inside the
+0.5 m minimum range or behind the front thighs and the detector says ``ManwayNotFound``.
+At +-0.3 rad a long side leaves the image.
 
 Cost: about 35 ms per detection and 16 ms per render on one core, so the 100-sample
 average takes about 4 s; run it at the camera's rate beside the control loop, never in

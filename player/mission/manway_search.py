@@ -1,0 +1,71 @@
+"""``ManwaySearch``: collect the paper's 100 manway measurements while the robot stands.
+
+Every ``period`` seconds of robot time it takes one depth image from the backend, the
+camera pose from the robot's own state (the paper's :math:`R_{P|G}, \\varphi_p`), runs the
+detector, and feeds the accumulator. When the accumulator has its N samples it returns
+the averaged :class:`~player.perception.ManwayEstimate`, or a
+:class:`~player.perception.ManwayNotFound` with the reason (the accumulator gives up after
+a set number of images). The paper's body yaw sweep (+-0.3 rad over 2 s, repeated until
+found) is not driven yet: the mission starts facing the manway.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from models.column import ColumnGeometry
+from models.robot_model import RobotModel
+from player.backend import Backend
+from player.messages import RobotState
+from player.perception import (
+    CameraIntrinsics,
+    ManwayAccumulator,
+    ManwayDetector,
+    ManwayResult,
+    transform_camera_to_world,
+)
+
+
+@dataclass(frozen=True, slots=True)
+class ManwaySearchConfig:
+    """Timing of the search."""
+
+    period: float = 0.1  # [s] between two depth images (the camera's rate, not 1 kHz)
+
+
+class ManwaySearch:
+    """Collects manway measurements on tray ``tray_index``.
+
+    Args:
+        robot: the robot model (for the camera pose from the measured q).
+        column: the column (expected manway size, tray radius, manway offset).
+        tray_index: the tray the robot stands on.
+        intrinsics: the depth camera's intrinsics.
+        config: timing.
+    """
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        column: ColumnGeometry,
+        tray_index: int,
+        intrinsics: CameraIntrinsics,
+        config: ManwaySearchConfig = ManwaySearchConfig(),
+    ) -> None:
+        self.robot = robot
+        self.config = config
+        self.detector = ManwayDetector.from_column(intrinsics, column, tray_index)
+        self.accumulator = ManwayAccumulator.from_column(column, tray_index)
+        self.images = 0
+        self._next_time = -math.inf
+
+    def step(self, state: RobotState, backend: Backend) -> ManwayResult | None:
+        """Take an image if one is due; return the final result once there is one."""
+        if state.time < self._next_time:
+            return None
+        self._next_time = state.time + self.config.period
+        depth = backend.depth_image()
+        pose = transform_camera_to_world(self.robot, state.q)
+        self.images += 1
+        return self.accumulator.add(self.detector.detect(depth, pose, timestamp=state.time))
