@@ -63,6 +63,7 @@ class TransitionController:
         self._jacobian = np.zeros((3 * len(self.foot_ids), robot.nv))
         self._gravity = np.zeros(robot.nv)
         self._scratch = np.zeros(self.act_v.size)
+        self.torque_ratio = 0.0  # [-] max |tau| / tau_max of the last command, before clipping
 
     def gravity_torques(self, q: np.ndarray, stance: np.ndarray | None = None) -> np.ndarray:
         """Gravity feed-forward (n_act,) [N m or N] at q (nq,); the buffer is reused.
@@ -113,5 +114,8 @@ class TransitionController:
         scratch *= self.kd
         tau += scratch
         tau += self.gravity_torques(q_desired, stance) if tau_ff is None else tau_ff
+        np.abs(tau, out=scratch)
+        scratch /= self.tau_max
+        self.torque_ratio = float(scratch.max())
         np.clip(tau, -self.tau_max, self.tau_max, out=tau)
         return tau
