@@ -5,9 +5,12 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import os
 import sys
 import time
 from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen depth rendering; must precede mujoco
 
 HERE = Path(__file__).parent
 
