@@ -5,11 +5,12 @@ inverse-dynamics QP -> joint impedance -> MuJoCo.
 """
 
 import math
+import tomllib
 
 import numpy as np
 import pytest
 
-from models.column import default_column
+from models.column import DEFAULT_COLUMN_FILE, column_from_dict, default_column
 from models.robot_model import RobotModel
 from player.control import WholeBodyController
 from player.locomotion import QuasiStaticWalker
@@ -30,9 +31,22 @@ def roll_pitch(quat_xyzw):
     return roll, pitch
 
 
+def rotated_column():
+    """The default column with the top manway turned 90 deg about the axis (long side along
+    x, 10 in off-axis in y) and the robot facing it from the -y side."""
+    raw = tomllib.loads(DEFAULT_COLUMN_FILE.read_text())
+    raw["trays"][0]["manway_center"] = ["0 in", "10 in"]
+    raw["trays"][0]["manway_yaw"] = "0 deg"
+    raw["robot_start"] = ["0 in", "-22 in", "90 deg"]
+    return column_from_dict(raw, "rotated default column")
+
+
 @pytest.mark.slow
-def test_walks_waypoints_safely():
-    column = default_column()
+@pytest.mark.parametrize(
+    "make_column", [default_column, rotated_column], ids=["default", "rotated_manway"]
+)
+def test_walks_waypoints_safely(make_column):
+    column = make_column()
     robot = RobotModel()
     backend = MujocoBackend(column, robot)
     state = backend.reset()
