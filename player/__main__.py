@@ -41,7 +41,10 @@ def _walk_route(column_file: str, log_path: str, time_per_waypoint: float) -> in
     start = time.perf_counter()
     with McapLogger(log_path) as log:
         log.event(state.time, "start", column=column.source)
-        print("-> searching for the manway with the depth camera (100 measurements)", flush=True)
+        print(
+            "-> searching for the manway: body yaw sweep +-0.3 rad, depth camera, 100 measurements",
+            flush=True,
+        )
         intrinsics = CameraIntrinsics.from_fovy(
             CAMERA_WIDTH, CAMERA_HEIGHT, math.radians(CAMERA_FOVY)
         )
@@ -49,13 +52,21 @@ def _walk_route(column_file: str, log_path: str, time_per_waypoint: float) -> in
         here = walker.phi.copy()
         result = None
         while result is None:
-            reference = walker.update(state, here)  # stand still while looking
+            walker.look_yaw, walker.look_yaw_rate = search.sweep(state.time)
+            reference = walker.update(state, here)  # stand, sweeping the body's yaw
             state = backend.step(controller.compute(state, reference))
             result = search.step(state, backend)
         if not isinstance(result, ManwayEstimate):
             log.event(state.time, "manway not found", reason=result.reason)
             print(f"FAULT: manway not found ({result.reason}); stopping", flush=True)
             return 1
+        yaw_found, ramp = walker.look_yaw, 1.0  # [rad], [s]: face the heading again, smoothly
+        for k in range(int(ramp / backend.dt)):
+            x = (k + 1) * backend.dt / ramp
+            walker.look_yaw = yaw_found * (1 - x * x * (3 - 2 * x))
+            walker.look_yaw_rate = -yaw_found * 6 * x * (1 - x) / ramp
+            state = backend.step(controller.compute(state, walker.update(state, here)))
+        walker.look_yaw = walker.look_yaw_rate = 0.0
         truth = column.manway_vertices_in_world(0)
         gaps = np.linalg.norm(truth[:, None, :] - result.vertices_in_world[None, :, :2], axis=2)
         worst = float(gaps.min(axis=1).max())  # [m] each true corner to its nearest estimate
@@ -153,7 +164,8 @@ def main(argv: list[str] | None = None) -> int:
     print(
         "PLACEHOLDER: the full mission state machine (pre-motion, transitions between "
         "trays, post-motion) has not landed yet. This plays its perception and locomotion "
-        "parts in MuJoCo: the robot finds the manway with its depth camera, then walks the "
+        "parts in MuJoCo: the robot finds the manway with its depth camera (sweeping its body "
+        "yaw +-0.3 rad), then walks the "
         "top tray's inspection route around it under the CBF safety filter (built from the "
         "perceived corners), footstep replanning and the whole-body controller, to the "
         "transition-ready spot.",

@@ -66,6 +66,8 @@ class QuasiStaticWalker:
     Attributes:
         phi: [m] (2,) the filter's base point, world x-y.
         velocity: [m/s] (2,) the command applied to phi: the filter's, scaled to max_speed.
+        look_yaw: [rad] yaw of the body relative to its walking heading, applied only while
+            standing (set by the manway search); look_yaw_rate [rad/s] its rate.
         sway: [m] (2,) body offset from phi.
         footholds: [m] (4, 3) foot-sphere centres of the stance feet (FL, FR, RL, RR).
         stance: (4,) which feet are down.
@@ -93,6 +95,8 @@ class QuasiStaticWalker:
         self._foot_ids = [robot.frame_id(f) for f in robot.foot_frames]
         self.phi = np.zeros(2)
         self.velocity = np.zeros(2)  # [m/s] nu applied to phi (filtered, speed-limited)
+        self.look_yaw = 0.0  # [rad] body yaw offset while standing (the search sweep)
+        self.look_yaw_rate = 0.0  # [rad/s] its rate
         self.sway = np.zeros(2)
         self.yaw = 0.0
         self.footholds = np.zeros((4, 3))
@@ -233,7 +237,8 @@ class QuasiStaticWalker:
             leg = plan.leg_index
             p, v, a = plan.swing.sample(elapsed)
             feet[leg], feet_velocity[leg], feet_acceleration[leg] = p, v, a
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        look, look_rate = (self.look_yaw, self.look_yaw_rate) if self.standing else (0.0, 0.0)
+        c, s = math.cos(self.yaw + look), math.sin(self.yaw + look)
         return WholeBodyReference(
             position_base_in_world=np.array(
                 [
@@ -248,4 +253,5 @@ class QuasiStaticWalker:
             velocity_feet_in_world=feet_velocity,
             acceleration_feet_in_world=feet_acceleration,
             velocity_base_in_world=np.array([nu_x + sway_rate[0], nu_y + sway_rate[1], 0.0]),
+            angular_velocity_base_in_world=np.array([0.0, 0.0, look_rate]),
         )

@@ -6,7 +6,7 @@ detector, and feeds the accumulator. When the accumulator has its N samples it r
 the averaged :class:`~player.perception.ManwayEstimate`, or a
 :class:`~player.perception.ManwayNotFound` with the reason (the accumulator gives up after
 a set number of images). The paper's body yaw sweep (+-0.3 rad over 2 s, repeated until
-found) is not driven yet: the mission starts facing the manway.
+found) is given by :meth:`sweep` for the caller to apply to the standing body.
 """
 
 from __future__ import annotations
@@ -32,6 +32,8 @@ class ManwaySearchConfig:
     """Timing of the search."""
 
     period: float = 0.1  # [s] between two depth images (the camera's rate, not 1 kHz)
+    sweep_amplitude: float = 0.3  # [rad] body yaw amplitude of the search motion
+    sweep_duration: float = 2.0  # [s] one sweep, there and back
 
 
 class ManwaySearch:
@@ -59,6 +61,19 @@ class ManwaySearch:
         self.accumulator = ManwayAccumulator.from_column(column, tray_index)
         self.images = 0
         self._next_time = -math.inf
+        self._sweep_start: float | None = None
+
+    def sweep(self, time: float) -> tuple[float, float]:
+        """Body yaw offset [rad] and its rate [rad/s] of the search motion at ``time`` [s].
+
+        A sine of ``sweep_amplitude`` and period ``sweep_duration``, from the first call.
+        """
+        if self._sweep_start is None:
+            self._sweep_start = time
+        omega = 2 * math.pi / self.config.sweep_duration
+        phase = omega * (time - self._sweep_start)
+        amplitude = self.config.sweep_amplitude
+        return amplitude * math.sin(phase), amplitude * omega * math.cos(phase)
 
     def step(self, state: RobotState, backend: Backend) -> ManwayResult | None:
         """Take an image if one is due; return the final result once there is one."""

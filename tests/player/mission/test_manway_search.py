@@ -54,3 +54,37 @@ def test_a_backend_without_a_camera_says_so():
 
     with pytest.raises(SensorError, match="Blind has no depth camera"):
         Blind().depth_image()
+
+
+@pytest.mark.slow
+def test_search_sweeping_the_body_yaw_finds_the_manway():
+    """The paper's search motion: the standing robot yaws its body +-0.3 rad every 2 s under
+    the whole-body controller while the camera collects the 100 measurements."""
+    from player.control import WholeBodyController
+    from player.locomotion import QuasiStaticWalker
+    from player.safety import SafetyFilter
+
+    column = default_column()
+    robot = RobotModel()
+    backend = MujocoBackend(column, robot)
+    state = backend.reset()
+    walker = QuasiStaticWalker(robot, column, 0, SafetyFilter.from_column(column, 0))
+    controller = WholeBodyController(robot, friction=column.friction, dt=backend.dt)
+    controller.reset(state)
+    walker.start(state, backend.dt)
+    search = ManwaySearch(robot, column, 0, INTRINSICS)
+    here = walker.phi.copy()
+    result, yaws = None, []
+    while result is None:
+        walker.look_yaw, walker.look_yaw_rate = search.sweep(state.time)
+        state = backend.step(controller.compute(state, walker.update(state, here)))
+        x, y, z, w = state.q[3:7]
+        yaws.append(math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
+        assert state.q[2] - column.trays[0].height > 0.2
+        result = search.step(state, backend)
+    backend.close()
+    assert min(yaws) < -0.25 and max(yaws) > 0.25  # the body really swept
+    assert isinstance(result, ManwayEstimate), result
+    truth = column.manway_vertices_in_world(0)
+    gaps = np.linalg.norm(truth[:, None, :] - result.vertices_in_world[None, :, :2], axis=2)
+    assert gaps.min(axis=1).max() < 0.02
