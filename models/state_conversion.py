@@ -100,11 +100,15 @@ class StateConversion:
 
 
 def _rotation_from_xyzw(quat: np.ndarray) -> np.ndarray:
-    x, y, z, w = quat / np.linalg.norm(quat)
+    x, y, z, w = (float(c) for c in quat)
+    scale = 2.0 / (x * x + y * y + z * z + w * w)  # also normalises the quaternion
+    xx, yy, zz = scale * x * x, scale * y * y, scale * z * z
+    xy, xz, yz = scale * x * y, scale * x * z, scale * y * z
+    wx, wy, wz = scale * w * x, scale * w * y, scale * w * z
     return np.array(
         [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+            [1.0 - yy - zz, xy - wz, xz + wy],
+            [xy + wz, 1.0 - xx - zz, yz - wx],
+            [xz - wy, yz + wx, 1.0 - xx - yy],
         ]
     )

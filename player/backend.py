@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import abc
+import math
 
 import numpy as np
 
@@ -48,6 +49,8 @@ def check_state(q: np.ndarray, v: np.ndarray) -> None:
     """Raise :class:`SensorError` if q or v holds NaN or inf, naming the first bad entry."""
     from player.exceptions import SensorError
 
+    if math.isfinite(float(q.sum())) and math.isfinite(float(v.sum())):
+        return  # the fast path: a sum is finite only if every entry is
     for name, vector in (("q", q), ("v", v)):
         bad = ~np.isfinite(vector)
         if bad.any():
