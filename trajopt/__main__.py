@@ -7,6 +7,7 @@ python -m trajopt view NAME [--column FILE] [--dir DIR] [--loops N]
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 
@@ -29,13 +30,19 @@ def main(argv: list[str] | None = None) -> int:
     view.add_argument("--dir", default=None, help="library directory (default: the library)")
     view.add_argument("--loops", type=int, default=1000, help="times to play it")
     args = parser.parse_args(argv)
-    column = load_column(args.column)
+    from library.exceptions import LibraryError
+    from models.exceptions import ModelError
 
-    if args.command == "view":
-        from trajopt.viewer import play  # Meshcat is loaded only when asked
+    try:
+        column = load_column(args.column)
+        if args.command == "view":
+            from trajopt.viewer import play  # Meshcat is loaded only when asked
 
-        play(args.name, column, loops=args.loops, directory=args.dir)
-        return 0
+            play(args.name, column, loops=args.loops, directory=args.dir)
+            return 0
+    except (LibraryError, ModelError) as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
 
     import library
     from trajopt.build import build_library, format_table
