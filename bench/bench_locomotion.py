@@ -10,10 +10,7 @@ import numpy as np
 
 from models.column import default_column
 from models.robot_model import RobotModel
-from player.control import WholeBodyController
-from player.locomotion import QuasiStaticWalker, default_route
-from player.mujoco_backend import MujocoBackend
-from player.safety import SafetyFilter
+from player.locomotion import LocomotionStack, default_route
 
 SECONDS = 6.0  # [s] simulated walking timed
 
@@ -25,12 +22,8 @@ def _figure(value: float, unit: str, note: str) -> dict:
 def run() -> dict[str, dict]:
     column = default_column()
     robot = RobotModel()
-    backend = MujocoBackend(column, robot)
-    state = backend.reset()
-    walker = QuasiStaticWalker(robot, column, 0, SafetyFilter.from_column(column, 0))
-    controller = WholeBodyController(robot, friction=column.friction, dt=backend.dt)
-    controller.reset(state)
-    walker.start(state, backend.dt)
+    stack = LocomotionStack.create(column, robot)
+    backend, walker, controller, state = stack.backend, stack.walker, stack.controller, stack.state
     goal = default_route(column, 0)[0]
     n = int(SECONDS / backend.dt)
     gait, control, step = np.empty(n), np.empty(n), np.empty(n)

@@ -19,24 +19,17 @@ from models.robot_model import RobotModel
 
 
 def _walk_route(column_file: str, log_path: str, time_per_waypoint: float) -> int:
-    from player.control import InfeasibleQPError, WholeBodyController
-    from player.locomotion import QuasiStaticWalker
-    from player.locomotion.route import default_route
+    from player.control import InfeasibleQPError
+    from player.locomotion import LocomotionStack, default_route
     from player.logging import McapLogger
     from player.mission import ManwaySearch
-    from player.mujoco_backend import MujocoBackend
     from player.perception import CameraIntrinsics, ManwayEstimate
-    from player.safety import SafetyFilter
 
     column = load_column(column_file)
     robot = RobotModel()
-    backend = MujocoBackend(column, robot)
-    state = backend.reset()
-    safety = SafetyFilter.from_column(column, 0)
-    walker = QuasiStaticWalker(robot, column, 0, safety)
-    controller = WholeBodyController(robot, friction=column.friction, dt=backend.dt)
-    controller.reset(state)
-    walker.start(state, backend.dt)
+    stack = LocomotionStack.create(column, robot)
+    backend, walker, controller, state = stack.backend, stack.walker, stack.controller, stack.state
+    safety = walker.filter
     route = default_route(column, 0)
     start = time.perf_counter()
     with McapLogger(log_path) as log:

@@ -2,6 +2,7 @@
 footstep planner and the whole-body controller together (paper sec. III-A to III-C)."""
 
 from player.locomotion.route import default_route
+from player.locomotion.stack import LocomotionStack
 from player.locomotion.walker import QuasiStaticWalker, WalkerConfig
 
-__all__ = ["QuasiStaticWalker", "WalkerConfig", "default_route"]
+__all__ = ["LocomotionStack", "QuasiStaticWalker", "WalkerConfig", "default_route"]

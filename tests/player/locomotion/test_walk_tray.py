@@ -12,11 +12,7 @@ import pytest
 
 from models.column import DEFAULT_COLUMN_FILE, column_from_dict, default_column
 from models.robot_model import RobotModel
-from player.control import WholeBodyController
-from player.locomotion import QuasiStaticWalker
-from player.locomotion.route import default_route
-from player.mujoco_backend import MujocoBackend
-from player.safety import SafetyFilter
+from player.locomotion import LocomotionStack, default_route
 
 WAYPOINT_TOLERANCE = 0.05  # [m]
 MANWAY_BUFFER = 0.05  # [m] footholds stay this far outside the manway box
@@ -48,13 +44,8 @@ def rotated_column():
 def test_walks_waypoints_safely(make_column):
     column = make_column()
     robot = RobotModel()
-    backend = MujocoBackend(column, robot)
-    state = backend.reset()
-    safety = SafetyFilter.from_column(column, 0)
-    walker = QuasiStaticWalker(robot, column, 0, safety)
-    controller = WholeBodyController(robot, friction=column.friction, dt=backend.dt)
-    controller.reset(state)
-    walker.start(state, backend.dt)
+    stack = LocomotionStack.create(column, robot)
+    backend, walker, controller, state = stack.backend, stack.walker, stack.controller, stack.state
 
     errors, footholds, landed = [], [], []
     worst_h1 = worst_h2 = math.inf

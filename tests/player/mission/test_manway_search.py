@@ -11,6 +11,7 @@ from models.mujoco_scene import CAMERA_FOVY, CAMERA_HEIGHT, CAMERA_WIDTH
 from models.robot_model import RobotModel
 from player.backend import Backend
 from player.exceptions import SensorError
+from player.locomotion import LocomotionStack
 from player.mission import ManwaySearch
 from player.mujoco_backend import MujocoBackend
 from player.perception import CameraIntrinsics, ManwayEstimate
@@ -60,18 +61,10 @@ def test_a_backend_without_a_camera_says_so():
 def test_search_sweeping_the_body_yaw_finds_the_manway():
     """The paper's search motion: the standing robot yaws its body +-0.3 rad every 2 s under
     the whole-body controller while the camera collects the 100 measurements."""
-    from player.control import WholeBodyController
-    from player.locomotion import QuasiStaticWalker
-    from player.safety import SafetyFilter
-
     column = default_column()
     robot = RobotModel()
-    backend = MujocoBackend(column, robot)
-    state = backend.reset()
-    walker = QuasiStaticWalker(robot, column, 0, SafetyFilter.from_column(column, 0))
-    controller = WholeBodyController(robot, friction=column.friction, dt=backend.dt)
-    controller.reset(state)
-    walker.start(state, backend.dt)
+    stack = LocomotionStack.create(column, robot)
+    backend, walker, controller, state = stack.backend, stack.walker, stack.controller, stack.state
     search = ManwaySearch(robot, column, 0, INTRINSICS)
     here = walker.phi.copy()
     result, yaws = None, []
