@@ -110,11 +110,7 @@ def save(trajectory: Trajectory, path: str | Path = DATA_DIR) -> Path:
 def write_unvalidated(trajectory: Trajectory, path: Path) -> None:
     """Write ``trajectory`` as is, atomically. For tests that craft bad files: use :func:`save`."""
     arrays = {
-        "t": trajectory.t,
-        "q": trajectory.q,
-        "v": trajectory.v,
-        "tau": trajectory.tau,
-        "contact_forces": trajectory.contact_forces,
+        **trajectory.arrays(),
         "phase_times": trajectory.schedule.times(),
         "phase_contacts": trajectory.schedule.active_mask(CONTACT_NAMES),
     }

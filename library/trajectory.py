@@ -127,3 +127,13 @@ class Trajectory:
     def duration(self) -> float:
         """[s] end time minus start time."""
         return self.end_time - self.start_time
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The knot arrays by name (t, q, v, tau, contact_forces), as stored in the file."""
+        return {
+            "t": self.t,
+            "q": self.q,
+            "v": self.v,
+            "tau": self.tau,
+            "contact_forces": self.contact_forces,
+        }

@@ -41,13 +41,7 @@ def validate_trajectory(trajectory: Trajectory, source: str) -> None:
     if meta.kind not in TRAJECTORY_KINDS:
         raise fail(f"kind {meta.kind!r} is not one of {TRAJECTORY_KINDS}")
 
-    arrays = {
-        "t": trajectory.t,
-        "q": trajectory.q,
-        "v": trajectory.v,
-        "tau": trajectory.tau,
-        "contact_forces": trajectory.contact_forces,
-    }
+    arrays = trajectory.arrays()
     ndims = {"t": 1, "q": 2, "v": 2, "tau": 2, "contact_forces": 3}
     for key, array in arrays.items():
         if not isinstance(array, np.ndarray) or array.dtype != np.float64:
