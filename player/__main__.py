@@ -21,6 +21,7 @@ from models.robot_model import RobotModel
 def _walk_route(column_file: str, log_path: str, time_per_waypoint: float) -> int:
     from player.control import InfeasibleQPError
     from player.locomotion import LocomotionStack, default_route
+    from player.locomotion.walker import smoothstep
     from player.logging import McapLogger
     from player.mission import ManwaySearch
     from player.perception import CameraIntrinsics, ManwayEstimate
@@ -55,9 +56,9 @@ def _walk_route(column_file: str, log_path: str, time_per_waypoint: float) -> in
             return 1
         yaw_found, ramp = walker.look_yaw, 1.0  # [rad], [s]: face the heading again, smoothly
         for k in range(int(ramp / backend.dt)):
-            x = (k + 1) * backend.dt / ramp
-            walker.look_yaw = yaw_found * (1 - x * x * (3 - 2 * x))
-            walker.look_yaw_rate = -yaw_found * 6 * x * (1 - x) / ramp
+            blend, rate = smoothstep((k + 1) * backend.dt / ramp)
+            walker.look_yaw = yaw_found * (1 - blend)
+            walker.look_yaw_rate = -yaw_found * rate / ramp
             state = backend.step(controller.compute(state, walker.update(state, here)))
         walker.look_yaw = walker.look_yaw_rate = 0.0
         truth = column.manway_vertices_in_world(0)

@@ -47,7 +47,7 @@ class WalkerConfig:
     planner: FootstepPlannerConfig = FootstepPlannerConfig()
 
 
-def _smoothstep(x: float) -> tuple[float, float]:
+def smoothstep(x: float) -> tuple[float, float]:
     """Blend 3x^2 - 2x^3 on [0, 1] and its derivative."""
     x = min(max(x, 0.0), 1.0)
     return x * x * (3.0 - 2.0 * x), 6.0 * x * (1.0 - x)
@@ -225,7 +225,7 @@ class QuasiStaticWalker:
         if self._swinging:
             self.sway[:] = self._sway_target
         else:
-            blend, rate = _smoothstep(elapsed / self._shift_now)
+            blend, rate = smoothstep(elapsed / self._shift_now)
             delta = self._sway_target - self._sway_start
             self.sway[:] = self._sway_start + blend * delta
             sway_rate = rate / self._shift_now * delta
