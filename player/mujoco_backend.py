@@ -81,6 +81,29 @@ class MujocoBackend(Backend):
         self._started = True
         return self.state()
 
+    def set_state(self, q: np.ndarray, v: np.ndarray) -> RobotState:
+        """Place the simulated robot at ``q, v`` (pinocchio conventions, world frame).
+
+        Simulation only (a real robot cannot be teleported): used to start a library
+        trajectory from its first knot.
+        """
+        check_state(q, v)
+        self.data.qpos[:] = self.conversion.q_to_qpos(q)
+        self.data.qvel[:] = self.conversion.v_to_qvel(v, q)
+        mujoco.mj_forward(self.model, self.data)
+        self._started = True
+        return self.state()
+
+    def body_touches_world(self, body: str) -> bool:
+        """Whether a geom of robot ``body`` is in contact with the world (a plate) now."""
+        body_id = self.model.body(body).id
+        geom_body = self.model.geom_bodyid
+        for contact in self.data.contact[: self.data.ncon]:
+            pair = (geom_body[contact.geom1], geom_body[contact.geom2])
+            if pair in ((body_id, 0), (0, body_id)):
+                return True
+        return False
+
     def state(self) -> RobotState:
         """The current state, converted to pinocchio conventions and checked."""
         q = self.conversion.qpos_to_q(self.data.qpos)

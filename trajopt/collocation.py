@@ -19,15 +19,21 @@ Phases share their boundary knot's ``q, v`` and have their own ``a, tau, f`` the
 acceleration may jump when a contact is made or broken). At each knot of phase p:
 
 * contact c on its plate: feet at a fixed stance point (one per stance), the wheel's
-  contact point at z = -s with zero tangential velocity (rolling, no slip); a contact
-  made at the phase's start also arrives with zero velocity;
-* friction pyramid ``|f_x|, |f_y| <= mu/sqrt(2) f_z``, ``0 <= f_z <= f_max``;
+  contact point at z = -s with zero tangential velocity (rolling, no slip); on the lower
+  plate inside the landing region ``solid_from <= x <= solid_to`` of the scene (an
+  earlier solve rolled the wheel past the lower tray's edge); a contact made at the
+  phase's start also arrives with zero velocity;
+* friction pyramid ``|f_x|, |f_y| <= mu/sqrt(2) f_z``, ``f_min m g <= f_z <= f_max``: every
+  active contact carries a share of the weight, so that none is lost to a small
+  tracking error (with f_min = 0 the wheel carried 2 N and lifted off in MuJoCo);
 * balance: the CoM's ground projection ``com_margin`` inside every edge of the support
   polygon of the phase's contacts (counter-clockwise, :data:`POLYGON_ORDER`);
-* every collision sphere clear of the plates (:mod:`trajopt.scene`), except the contact's
-  own sphere while it touches, at the knots and at each interval's midpoint as the player
-  interpolates it (positions and joints linear, the quaternion slerped, i.e. normalised
-  mean): with the near and side plates extended down to the lower one, this keeps the
+* every collision sphere clear of the plates (:mod:`trajopt.scene`), except a contact's
+  own sphere from the plate it touches while it touches, at the knots and at
+  ``collision_checks`` evenly spaced points inside each interval as the player
+  interpolates it (positions and joints linear, the quaternion normalised-linear, which
+  is the player's slerp at the midpoint and close to it elsewhere): with the near and
+  side plates extended down to the lower one and the far one walled up, this keeps the
   interpolated motion out of them;
 * joint position, velocity and torque limits, the wheel joint passive (no torque).
 
@@ -45,11 +51,18 @@ import casadi as cs
 import numpy as np
 
 from models import RobotModel
-from trajopt.collision_spheres import COLLISION_SPHERES
+from trajopt.collision_screening import Check, check_points, interpolate
+from trajopt.collision_spheres import (
+    COLLISION_SPHERES,
+    COVERS,
+    CollisionSphere,
+    contact_balls,
+    sphere_index,
+)
 from trajopt.collocation_config import CollocationConfig
 from trajopt.exceptions import ScheduleError
 from trajopt.knot_functions import CONTACTS, KnotFunctions
-from trajopt.scene import ManwayScene
+from trajopt.scene import PLATE_SOLIDS, SOLID_OF_SURFACE, ManwayScene
 from trajopt.schedule import Phase
 
 GRAVITY = 9.81  # [m/s^2]
@@ -90,13 +103,16 @@ class TransitionProblem:
         return sum(p.n_intervals for p in self.phases) + 1
 
 
-def _knot_contacts(phases: tuple[Phase, ...]) -> list[set[str]]:
-    """Per global knot, the contacts touching there (union over the phases sharing it)."""
-    touching: list[set[str]] = [set() for _ in range(sum(p.n_intervals for p in phases) + 1)]
+def _knot_contacts(phases: tuple[Phase, ...]) -> list[set[tuple[str, str]]]:
+    """Per global knot, the (contact, plate) pairs touching there (union over the phases
+    sharing it)."""
+    touching: list[set[tuple[str, str]]] = [
+        set() for _ in range(sum(p.n_intervals for p in phases) + 1)
+    ]
     start = 0
     for phase in phases:
         for k in range(phase.n_intervals + 1):
-            touching[start + k] |= set(phase.active)
+            touching[start + k] |= {(c, phase.surface_of(c)) for c in phase.active}
         start += phase.n_intervals
     return touching
 
@@ -110,6 +126,7 @@ def build_transition_problem(
     end_mode: str = "level",
     static: bool = False,
     start_mode: str = "fixed",
+    screened: dict[Check, set[int]] | None = None,
 ) -> TransitionProblem:
     """Build the NLP of ``phases`` (see the module docstring).
 
@@ -127,6 +144,8 @@ def build_transition_problem(
         start_mode: ``"fixed"`` (q at the first knot equals the ``q_start`` parameter) or
             ``"ready"`` (only the arm joints, the lateral position and the level, straight
             heading of ``q_start`` are imposed: base x, height and the legs are optimised).
+        screened: per check point, the clearance entries to impose
+            (:func:`trajopt.collision_screening.screen`); default: all of them.
     """
     cfg = config or CollocationConfig()
     opti = cs.Opti()
@@ -193,7 +212,9 @@ def build_transition_problem(
         problem.phase_variables.append(PhaseVariables(start, A, TAU, F, T))
         opti.subject_to(opti.bounded(-1, TAU, 1))
         for Fc in F.values():
-            opti.subject_to(opti.bounded(0, Fc[2, :], cfg.normal_force_max / weight))
+            opti.subject_to(
+                opti.bounded(cfg.normal_force_min, Fc[2, :], cfg.normal_force_max / weight)
+            )
             for axis in (0, 1):
                 opti.subject_to(Fc[axis, :] - mu * Fc[2, :] <= 0)
                 opti.subject_to(-Fc[axis, :] - mu * Fc[2, :] <= 0)
@@ -207,7 +228,13 @@ def build_transition_problem(
                 if phase.surface_of(c) == "upper":
                     opti.subject_to(point[0] <= -half_width - cfg.edge_margin)
                 else:
-                    opti.subject_to(point[0] >= scene.lower_plate_solid_from + cfg.edge_margin)
+                    opti.subject_to(
+                        opti.bounded(
+                            scene.lower_plate_solid_from + cfg.edge_margin,
+                            point[0],
+                            scene.lower_plate_solid_to - cfg.edge_margin,
+                        )
+                    )
         for k in range(n + 1):
             j = start + k
             qj, vj = Q[:, j], vel(j)
@@ -223,7 +250,11 @@ def build_transition_problem(
                     continue  # imposed at this shared knot by the previous phase
                 if c == "wheel":
                     opti.subject_to(P[2, ci] == -spacing)
-                    opti.subject_to(P[0, ci] >= scene.lower_plate_solid_from)
+                    opti.subject_to(
+                        opti.bounded(
+                            scene.lower_plate_solid_from, P[0, ci], scene.lower_plate_solid_to
+                        )
+                    )
                     if not static:
                         opti.subject_to(Pdot[0:2, ci] == 0)
                     tilt = knots.orientation(qj)
@@ -261,18 +292,19 @@ def build_transition_problem(
                 ahead = problem.stance_points[(front, 0)][0] - problem.stance_points[(rear, 0)][0]
                 opti.subject_to(ahead >= cfg.ready_feet_spacing)
     # ------------------------------------------------------------------------- collisions
-    touching = _knot_contacts(phases)
-    sphere_names = [s.name for s in COLLISION_SPHERES]
+    wall = 0.0 if static else cfg.far_wall_height
+    collision = knots.collisions[cfg.cover]
+    for (j, k), entries in required_entries(phases, cfg, static).items():
+        if screened is not None:
+            entries = [e for e in entries if e in screened[(j, k)]]
+        if not entries:
+            continue
+        q_check = (
+            Q[:, j] if k == 0 else interpolate(Q[:, j], Q[:, j + 1], k / (cfg.collision_checks + 1))
+        )
+        clearance = cs.vec(collision(q_check, geometry, cfg.collision_margin, wall))
+        opti.subject_to(clearance[entries] >= 0)
     for j in range(n_knots):
-        clearance = knots.collision(Q[:, j], geometry, cfg.collision_margin)
-        rows = [i for i, name in enumerate(sphere_names) if not _in_contact(name, touching[j])]
-        opti.subject_to(cs.vec(clearance[rows, :]) >= 0)
-        if not static and j + 1 < n_knots:  # the interval's midpoint, as the player samples
-            q_mid = _midpoint(Q[:, j], Q[:, j + 1])
-            clearance = knots.collision(q_mid, geometry, cfg.collision_margin)
-            both = touching[j] & touching[j + 1]
-            rows = [i for i, name in enumerate(sphere_names) if not _in_contact(name, both)]
-            opti.subject_to(cs.vec(clearance[rows, :]) >= 0)
         if static and j > 0:
             opti.subject_to(cs.sumsqr(Q[3:7, j]) == 1)
         if static and j + 1 < n_knots:
@@ -313,13 +345,6 @@ def _swinging_near_plate(phases: tuple[Phase, ...], p: int, k: int) -> list[tupl
     return out
 
 
-def _midpoint(q0: cs.MX, q1: cs.MX) -> cs.MX:
-    """Configuration halfway between two knots as the library sampler interpolates it."""
-    mean = (q0 + q1) / 2
-    quat = mean[3:7] / cs.sqrt(cs.sumsqr(mean[3:7]))
-    return cs.vertcat(mean[0:3], quat, mean[7:])
-
-
 def _continues(phases: tuple[Phase, ...], p: int, contact: str) -> bool:
     """Whether ``contact`` touches the same plate in phase p - 1 as in phase p."""
     if p == 0 or contact not in phases[p - 1].active:
@@ -327,10 +352,44 @@ def _continues(phases: tuple[Phase, ...], p: int, contact: str) -> bool:
     return phases[p - 1].surface_of(contact) == phases[p].surface_of(contact)
 
 
-def _in_contact(sphere_name: str, touching: set[str]) -> bool:
-    if sphere_name == "arm_wheel":
-        return "wheel" in touching
-    return sphere_name.endswith("_foot") and sphere_name in touching
+def required_entries(
+    phases: tuple[Phase, ...], config: CollocationConfig, static: bool = False
+) -> dict[Check, list[int]]:
+    """Per check point (:func:`trajopt.collision_screening.check_points`), the entries of
+    the column-major clearance matrix the NLP must keep >= 0 (a check inside an interval
+    exempts only the contacts touching at both its ends)."""
+    touching = _knot_contacts(phases)
+    spheres = COVERS[config.cover]
+    n_knots = len(touching)
+    out: dict[Check, list[int]] = {}
+    for j, k in check_points(n_knots, config.collision_checks, static):
+        touch = touching[j] if k == 0 else touching[j] & touching[j + 1]
+        out[(j, k)] = _checked_entries(touch, spheres)
+    return out
+
+
+def _checked_entries(
+    touching: set[tuple[str, str]], spheres: tuple[CollisionSphere, ...] = COLLISION_SPHERES
+) -> list[int]:
+    """Entries of the column-major (sphere, solid) clearance matrix that are constrained.
+
+    A contact's balls (:func:`trajopt.collision_spheres.contact_balls`) are exempt only
+    from the solid it touches (a foot on the upper plate from the near box, the wheel or
+    a foot on the lower plate from the lower plate); they stay clear of every other
+    solid, e.g. the wheel rolling below keeps off the upper plate's edge.
+    """
+    n = len(spheres)
+    exempt = set()
+    for contact, surface in touching:
+        solid = PLATE_SOLIDS.index(SOLID_OF_SURFACE[surface])
+        for ball in contact_balls(contact, spheres):
+            exempt.add((sphere_index(ball, spheres), solid))
+    return [
+        col * n + row
+        for col in range(len(PLATE_SOLIDS))
+        for row in range(n)
+        if (row, col) not in exempt
+    ]
 
 
 def _balance(

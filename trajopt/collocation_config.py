@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 
 @dataclass(frozen=True, slots=True)
@@ -13,8 +13,16 @@ class CollocationConfig:
         friction: [-] Coulomb coefficient mu; the NLP uses the inscribed pyramid
             ``|f_x|, |f_y| <= mu / sqrt(2) f_z``.
         normal_force_max: [N] upper bound on each contact's normal force (scaling only).
+        normal_force_min: [-] lower bound on each active contact's normal force, as a
+            fraction of the robot's weight m g.
         com_margin: [m] distance the CoM keeps inside every support-polygon edge.
         collision_margin: [m] clearance of every collision sphere from the plates.
+        cover: which collision balls (:data:`trajopt.collision_spheres.COVERS`).
+        far_wall_height: [m] in the collocation NLP the far part of the upper plate is a
+            wall rising this far above the plate (:mod:`trajopt.scene`); the keyframes
+            keep the thin slab.
+        collision_checks: [-] points inside each interval (besides its knots) where the
+            interpolated motion is checked for collisions.
         edge_margin: [m] distance of upper-plate stance points behind the hole's edge.
         axle_tilt_max: [-] bound on |world z of the wheel axle| (axle kept horizontal).
         fork_tilt_max: [-] the fork's x axis keeps ``z <= -fork_tilt_max`` (points down).
@@ -34,8 +42,12 @@ class CollocationConfig:
 
     friction: float = 0.4
     normal_force_max: float = 400.0
+    normal_force_min: float = 0.08
     com_margin: float = 0.02
     collision_margin: float = 0.025
+    cover: str = "fine"
+    collision_checks: int = 3
+    far_wall_height: float = 0.5
     edge_margin: float = 0.03
     axle_tilt_max: float = 0.05
     fork_tilt_max: float = 0.5
@@ -49,3 +61,14 @@ class CollocationConfig:
     weight_duration: float = 0.01
     ready_feet_spacing: float = 0.2
     swing_lift: float = 0.03
+
+    def __post_init__(self) -> None:
+        if self.cover not in ("fine", "rough"):
+            raise ValueError(f"cover must be 'fine' or 'rough', not {self.cover!r}")
+        if self.collision_checks < 0:
+            raise ValueError(f"collision_checks must be >= 0, not {self.collision_checks}")
+
+    def rough(self) -> CollocationConfig:
+        """The first-stage problem: the rough cover, checked at each interval's midpoint
+        only, the far part of the upper plate a thin slab."""
+        return replace(self, cover="rough", collision_checks=1, far_wall_height=0.0)

@@ -31,14 +31,13 @@ import numpy as np
 
 from models import RobotModel
 from models.robot_description import FOOT_FRAMES, FOOT_RADIUS, WHEEL_RADIUS
-from trajopt.collision_spheres import COLLISION_SPHERES
+from trajopt.collision_spheres import COVERS
 from trajopt.dynamics import RobotDynamics
 from trajopt.scene import squared_distance_to_box, upper_plate_boxes
 
 CONTACTS: tuple[str, ...] = (*FOOT_FRAMES, "wheel")
 WHEEL_BODY_FRAME = "arm_wheel"  # origin on the axle, y along the axle
 FORK_FRAME = "arm_fork"  # x from the wrist towards the wheel
-N_PLATE_SOLIDS = 5  # four boxes of the upper plate, then the lower plate
 
 
 def _contact_frames_and_radii() -> list[tuple[str, float]]:
@@ -53,9 +52,13 @@ class KnotFunctions:
         dynamics_residual: ``(q, v, a, tau (na,), f (3, 5)) -> (nv,)`` [N, N m].
         contact_points: ``(q, v) -> (P (3, 5) [m], Pdot (3, 5) [m/s])`` of the contact
             material points, columns in :data:`CONTACTS` order.
-        collision: ``(q, geometry (4,), margin) -> (n_spheres, 5)`` clearances: for the four
+        collision: ``(q, geometry (4,), margin, far_wall) -> (n_spheres, 5)`` clearances
+            of :data:`trajopt.collision_spheres.COLLISION_SPHERES` (``far_wall`` [m]: how
+            far the far box rises above the plate): for the four
             upper-plate boxes ``d^2 - (r + m)^2`` [m^2], for the lower plate
             ``p_z + s - r - m`` [m]; each must be >= 0.
+        collisions: ``{cover: function}``, the same for each cover of
+            :data:`trajopt.collision_spheres.COVERS` (``collision`` is ``"fine"``).
         orientation: ``q -> (axle_z, fork_x_z)``: world z of the wheel axle and of the fork.
         center_of_mass: ``q -> (3,)`` [m].
         integrate: ``(q, dv) -> q``.
@@ -74,6 +77,7 @@ class KnotFunctions:
         f = cs.SX.sym("f", 3, len(CONTACTS))
         geometry = cs.SX.sym("geometry", 4)
         margin = cs.SX.sym("margin")
+        far_wall = cs.SX.sym("far_wall")
         ez = cs.DM([0.0, 0.0, 1.0])
         skew_ez = cs.DM([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
 
@@ -104,22 +108,25 @@ class KnotFunctions:
             ["P", "Pdot"],
         ).expand()
 
-        rows = []
-        boxes = upper_plate_boxes(geometry)
-        for sphere in COLLISION_SPHERES:
-            position, rotation = dyn.frame_placement(sphere.frame)(q)
-            centre = position + rotation @ cs.DM(sphere.offset)
-            clear = sphere.radius + margin
-            row = [squared_distance_to_box(centre, c, h) - clear**2 for c, h in boxes]
-            row.append(centre[2] + geometry[0] - clear)
-            rows.append(cs.horzcat(*row))
-        self.collision = cs.Function(
-            "collision",
-            [q, geometry, margin],
-            [cs.vertcat(*rows)],
-            ["q", "geometry", "margin"],
-            ["clearance"],
-        ).expand()
+        boxes = upper_plate_boxes(geometry, far_wall)
+        self.collisions: dict[str, cs.Function] = {}
+        for cover, spheres in COVERS.items():
+            rows = []
+            for sphere in spheres:
+                position, rotation = dyn.frame_placement(sphere.frame)(q)
+                centre = position + rotation @ cs.DM(sphere.offset)
+                clear = sphere.radius + margin
+                row = [squared_distance_to_box(centre, c, h) - clear**2 for c, h in boxes]
+                row.append(centre[2] + geometry[0] - clear)
+                rows.append(cs.horzcat(*row))
+            self.collisions[cover] = cs.Function(
+                f"collision_{cover}",
+                [q, geometry, margin, far_wall],
+                [cs.vertcat(*rows)],
+                ["q", "geometry", "margin", "far_wall"],
+                ["clearance"],
+            ).expand()
+        self.collision = self.collisions["fine"]
 
         axle = dyn.frame_placement(WHEEL_BODY_FRAME)(q)[1][:, 1]
         fork = dyn.frame_placement(FORK_FRAME)(q)[1][:, 0]

@@ -1,8 +1,10 @@
 """Solve the transitions from scratch: keyframes, then the dynamic NLP, *down* then *up*.
 
 *down*: a quasi-static keyframe problem (the same constraints with v = a = 0, one or two
-intervals per phase) is solved from the transition-ready pose repeated; its keyframes,
-resampled on the manifold, seed the trapezoidal collocation NLP. *up* starts where *down*
+intervals per phase, the rough collision cover) is solved from the transition-ready pose
+repeated; its keyframes, resampled on the manifold, seed the trapezoidal collocation NLP
+with the rough cover, whose solution seeds the same NLP with the fine cover (see
+:mod:`trajopt.collision_spheres`). *up* starts where *down*
 ends and ends in the ready pose; it is seeded with *down* played backwards (q reversed,
 v negated, the schedule reversed), which satisfies every kinematic constraint already.
 """
@@ -14,7 +16,8 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from models import RobotModel
-from trajopt.collocation import build_transition_problem
+from trajopt.collision_screening import screen, worst_violation
+from trajopt.collocation import build_transition_problem, required_entries
 from trajopt.collocation_config import CollocationConfig
 from trajopt.guess import constant_guess, resample
 from trajopt.knot_functions import KnotFunctions
@@ -33,9 +36,15 @@ class PipelineConfig:
         resolution: [-] factor on each phase's ``n_intervals`` (1 = full, 0.5 = coarse).
         collocation: constraint margins and cost weights.
         solver: IPOPT options.
+        screen_distance: [m] the fine-cover NLP carries only the clearances whose gap is
+            below this at its warm start (:mod:`trajopt.collision_screening`); None: all.
+        screen_rounds: [-] at most this many solves when a screened-out clearance turns
+            out violated at the solution (each screens again around the last solution).
     """
 
     resolution: float = 1.0
+    screen_distance: float | None = 0.10
+    screen_rounds: int = 3
     collocation: CollocationConfig = field(default_factory=CollocationConfig)
     solver: SolverConfig = field(default_factory=SolverConfig)
 
@@ -57,6 +66,73 @@ def time_reversed(guess: TransitionGuess) -> TransitionGuess:
     )
 
 
+SCREEN_TOLERANCE = 1e-4  # [m] a screened-out clearance violated by more triggers a re-solve
+
+
+def solve_collocation(
+    robot: RobotModel,
+    knots: KnotFunctions,
+    phases: tuple[Phase, ...],
+    scene: ManwayScene,
+    stage: CollocationConfig,
+    end_mode: str,
+    guess: TransitionGuess,
+    q_start: np.ndarray,
+    q_end: np.ndarray | None,
+    label: str,
+    config: PipelineConfig,
+) -> TransitionSolution:
+    """The collocation NLP of ``phases`` from ``guess``, screened when ``stage`` is the
+    fine cover; the report sums the iterations and solve times of every round."""
+    distance = config.screen_distance if stage.cover == "fine" else None
+    geometry = scene.as_vector()
+    required = required_entries(phases, stage)
+    seed, iterations, seconds = guess, 0, 0.0
+    for _ in range(max(1, config.screen_rounds)):
+        screened = None
+        if distance is not None:
+            screened = screen(
+                knots,
+                stage.cover,
+                seed.q,
+                geometry,
+                stage.collision_margin,
+                stage.far_wall_height,
+                stage.collision_checks,
+                distance,
+            )
+        problem = build_transition_problem(
+            robot, knots, phases, scene, stage, end_mode, start_mode="fixed", screened=screened
+        )
+        solution = solve_problem(
+            problem, knots, seed, q_start, q_end, label=label, config=config.solver
+        )
+        iterations += solution.report.iterations
+        seconds += solution.report.solve_time
+        if screened is None:
+            break
+        worst = worst_violation(
+            knots,
+            stage.cover,
+            solution.q,
+            geometry,
+            stage.collision_margin,
+            stage.far_wall_height,
+            stage.collision_checks,
+            required,
+        )
+        if worst <= SCREEN_TOLERANCE:
+            break
+        print(
+            f"  [{label}] a screened-out clearance is violated by {1e3 * worst:.1f} mm: "
+            "screening again around this solution",
+            flush=True,
+        )
+        seed = solution.knots
+    report = replace(solution.report, iterations=iterations, solve_time=seconds)
+    return replace(solution, report=report)
+
+
 def solve_keyframes(
     robot: RobotModel,
     knots: KnotFunctions,
@@ -72,7 +148,7 @@ def solve_keyframes(
         knots,
         key_phases,
         scene,
-        config.collocation,
+        config.collocation.rough(),
         spec.end_mode,
         static=True,
         start_mode=spec.start_mode,
@@ -97,24 +173,38 @@ def solve_down(
     """(keyframe solution, dynamic solution) of *down* from scratch.
 
     The keyframe problem chooses the ready pose (``spec.start_mode``); the collocation
-    NLP starts from exactly that pose.
+    NLP starts from exactly that pose. The dynamic solution's report is the fine-cover
+    solve's, with the iterations and solve time of both collocation stages.
     """
     q_start = ready_configuration(robot, scene)
     key_phases = keyframe_phases(spec.phases)
     keyframes = solve_keyframes(robot, knots, scene, spec, config, q_start)
     phases = coarse(spec.phases, config.resolution)
     guess = resample(knots, key_phases, keyframes.knots, phases, has_velocity=False)
-    problem = build_transition_problem(
-        robot, knots, phases, scene, config.collocation, spec.end_mode, start_mode="fixed"
+    stages = []
+    for stage in (config.collocation.rough(), config.collocation):
+        stages.append(
+            solve_collocation(
+                robot,
+                knots,
+                phases,
+                scene,
+                stage,
+                spec.end_mode,
+                stages[-1].knots if stages else guess,
+                keyframes.q[0],
+                None,
+                f"{spec.name}: collocation, {stage.cover} cover",
+                config,
+            )
+        )
+    rough, fine = stages
+    report = replace(
+        fine.report,
+        iterations=rough.report.iterations + fine.report.iterations,
+        solve_time=rough.report.solve_time + fine.report.solve_time,
     )
-    solution = solve_problem(
-        problem,
-        knots,
-        guess,
-        keyframes.q[0],
-        label=f"{spec.name}: collocation",
-        config=config.solver,
-    )
+    solution = replace(fine, report=report)
     return keyframes, solution
 
 
@@ -133,18 +223,18 @@ def solve_up(
     phases = tuple(
         replace(p, duration=s.duration) for p, s in zip(phases, spec.phases, strict=True)
     )
-    problem = build_transition_problem(
-        robot, knots, phases, scene, config.collocation, spec.end_mode
-    )
-    q_start, q_end = down.q[-1].copy(), down.q[0].copy()
-    return solve_problem(
-        problem,
+    return solve_collocation(
+        robot,
         knots,
+        phases,
+        scene,
+        config.collocation,
+        spec.end_mode,
         time_reversed(down.knots),
-        q_start,
-        q_end,
-        label=f"{spec.name}: collocation",
-        config=config.solver,
+        down.q[-1].copy(),
+        down.q[0].copy(),
+        f"{spec.name}: collocation, {config.collocation.cover} cover",
+        config,
     )
 
 

@@ -14,8 +14,11 @@ Solids (all in the transition frame):
   ``EXTENT`` beyond the hole. The near and side boxes are extended down to the lower
   plate (``z in [-s, 0]``): the robot never goes back under the plate it leaves, nor
   under the hole's long sides, which is conservative and stops the optimiser from
-  tunnelling a sphere through the 6 mm plate between two checks; only the far part stays
-  a thin slab (the robot ends standing under it);
+  tunnelling a sphere through the 6 mm plate between two checks. The far part is a wall
+  from the plate's underside to ``FAR_WALL_HEIGHT`` above it: the robot never goes over
+  it (the arm reaches through the hole, and the robot ends standing under it), and a
+  ball that came down over it could cut through a 6 mm slab between two checks (an
+  earlier solve passed the fork through it that way); from below it is the real slab;
 * lower plate: the half-space ``z < -s``. Assumption: the lower tray's own manway (on the
   other side of the column) is farther than ``lower_plate_solid_from`` behind the hole's
   centre, so the lower plate is solid for ``x >= lower_plate_solid_from``;
@@ -42,6 +45,10 @@ from models import ColumnGeometry
 from trajopt.exceptions import TrajoptError
 
 EXTENT = 1.0  # [m] how far the modelled upper plate reaches beyond the hole
+# The solids a collision ball keeps clear of, in the column order of
+# ``KnotFunctions.collision``: the upper plate's four boxes, then the lower plate.
+PLATE_SOLIDS = ("near", "far", "left", "right", "lower")
+SOLID_OF_SURFACE = {"upper": "near", "lower": "lower"}  # the solid a contact stands on
 YAW_TRANSITION_TO_MANWAY = -math.pi / 2  # [rad] rotation about z from transition to manway
 
 
@@ -55,6 +62,9 @@ class ManwayScene:
         hole_length: [m] L, the hole's long side (along the transition frame's y).
         hole_width: [m] w, the hole's short side (along the heading x).
         lower_plate_solid_from: [m] x beyond which the lower plate is assumed solid.
+        lower_plate_solid_to: [m] x up to which it is (the landing region is
+            ``solid_from <= x <= solid_to``, ``|y| <= L/2``; the wheel and the feet land
+            there: beyond it the tray may end, in the default column 0.64 m ahead).
     """
 
     spacing: float = 22.0 * 0.0254
@@ -62,6 +72,7 @@ class ManwayScene:
     hole_length: float = 27.5 * 0.0254
     hole_width: float = 15.0 * 0.0254
     lower_plate_solid_from: float = -0.30
+    lower_plate_solid_to: float = 0.45
 
     @classmethod
     def from_column(cls, column: ColumnGeometry) -> ManwayScene:
@@ -74,12 +85,22 @@ class ManwayScene:
         return np.array([self.spacing, self.thickness, self.hole_length, self.hole_width])
 
     def check_column(self, column: ColumnGeometry, tray: int = 0) -> None:
-        """Raise if the lower tray's manway reaches into the assumed solid landing region."""
+        """Raise if the landing region is not solid plate of the tray below ``tray``: it
+        must lie inside that tray's disc and clear of its manway."""
         if tray + 1 >= column.n_trays:
             raise TrajoptError(f"{column.source}: tray {tray} has no tray below it")
         to_world = column.transform_manway_to_world(tray)
         yaw = math.atan2(to_world[1, 0], to_world[0, 0]) + YAW_TRANSITION_TO_MANWAY
         c, s = math.cos(yaw), math.sin(yaw)
+        for x in (self.lower_plate_solid_from, self.lower_plate_solid_to):
+            for y in (-self.hole_length / 2, self.hole_length / 2):
+                world = to_world[:2, 3] + np.array([c * x - s * y, s * x + c * y])
+                if np.hypot(*world) > column.tray_radius:
+                    raise TrajoptError(
+                        f"{column.source}: the landing region's corner (x, y) = ({x:.3f}, "
+                        f"{y:.3f}) m of the transition frame of tray {tray} lies outside "
+                        f"tray {tray + 1} (radius {column.tray_radius:.3f} m)"
+                    )
         for corner in column.manway_vertices_in_world(tray + 1):
             d = corner - to_world[:2, 3]
             x = c * d[0] + s * d[1]
@@ -91,14 +112,17 @@ class ManwayScene:
                 )
 
 
-def upper_plate_boxes(geometry: cs.SX | cs.MX) -> list[tuple[cs.SX, cs.SX]]:
+def upper_plate_boxes(
+    geometry: cs.SX | cs.MX, far_above: cs.SX | cs.MX | float = 0.0
+) -> list[tuple[cs.SX, cs.SX]]:
     """(centre (3,), half sizes (3,)) [m] of the upper plate's four boxes.
 
     Args:
         geometry: ``[s, t, L, w]`` [m] (see :meth:`ManwayScene.as_vector`).
+        far_above: [m] the far box reaches this far above the plate's top.
     """
     t, L, w = geometry[1], geometry[2], geometry[3]
-    zc, zh = -t / 2, t / 2
+    zc, zh = (far_above - t) / 2, (far_above + t) / 2
     s = geometry[0]
     near = (cs.vertcat(-w / 2 - EXTENT / 2, 0, -s / 2), cs.vertcat(EXTENT / 2, EXTENT, s / 2))
     far = (cs.vertcat(w / 2 + EXTENT / 2, 0, zc), cs.vertcat(EXTENT / 2, EXTENT, zh))

@@ -15,7 +15,7 @@ from trajopt.exceptions import SolveError
 from trajopt.knot_functions import CONTACTS, KnotFunctions
 from trajopt.solution import TransitionGuess, TransitionSolution, global_knot_arrays
 
-EXPAND = False  # [-] True expands the MX graph into SX: slower here (the expansion dominates)
+EXPAND = True  # [-] expand the MX graph into SX: 15 s to build, then each iteration 2-3x faster
 
 
 @dataclass(frozen=True, slots=True)

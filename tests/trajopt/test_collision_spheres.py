@@ -18,28 +18,19 @@ from trajopt.collision_spheres import COLLISION_SPHERES
 from trajopt.collocation_config import CollocationConfig
 
 UNCOVERED_MAX = 0.01  # [m] at most this much of a primitive outside every ball
-# The committed balls do not cover the robot yet (issue 3): 29 mm of the trunk box's edges,
-# 31 mm of the calves, 67 mm of the thighs, 70 mm of the boom, 141 mm of the slider and
-# 37 mm of the fork are outside every ball, and the hips have none. A tighter cover (a
-# 4 x 3 x 2 trunk grid, balls every 5 cm on the legs and 4 cm on the arm) makes the NLP
-# harder and its solutions did not yet play in MuJoCo; see issue 3.
-NOT_COVERED = pytest.mark.xfail(strict=True, reason="the collision balls leave gaps (issue 3)")
-BODIES = [
-    pytest.param(body, marks=NOT_COVERED)
-    for body in (
-        "trunk",
-        "FL_hip",
-        "FL_thigh",
-        "FL_calf",
-        "RR_hip",
-        "RR_thigh",
-        "RR_calf",
-        "arm_turret",
-        "arm_boom",
-        "arm_slider",
-        "arm_fork",
-    )
-]
+BODIES = (
+    "trunk",
+    "FL_hip",
+    "FL_thigh",
+    "FL_calf",
+    "RR_hip",
+    "RR_thigh",
+    "RR_calf",
+    "arm_turret",
+    "arm_boom",
+    "arm_slider",
+    "arm_fork",
+)
 
 
 def _surface_points_in_geom(kind: int, size: np.ndarray, n: int, rng) -> np.ndarray:

@@ -14,7 +14,12 @@ from models.robot_description import FOOT_FRAMES, FOOT_RADIUS, WHEEL_RADIUS
 from trajopt.collision_spheres import COLLISION_SPHERES
 from trajopt.exceptions import ScheduleError, TrajoptError
 from trajopt.knot_functions import CONTACTS, KnotFunctions
-from trajopt.scene import ManwayScene, squared_distance_to_box, upper_plate_boxes
+from trajopt.scene import (
+    PLATE_SOLIDS,
+    ManwayScene,
+    squared_distance_to_box,
+    upper_plate_boxes,
+)
 from trajopt.schedule import Phase
 
 RNG = np.random.default_rng(3)
@@ -84,17 +89,23 @@ def test_contact_velocity_is_material_point_derivative(
             np.testing.assert_allclose((moved - P[:, c]) / eps, Pdot[:, c], atol=1e-4)
 
 
+WALL = 0.4  # [m] a far wall for the test
+
+
 def test_collision_clearances_match_numpy(robot: RobotModel, knots: KnotFunctions) -> None:
     scene = ManwayScene()
     data = robot.model.createData()
+
     boxes = [
         (np.asarray(c).ravel(), np.asarray(h).ravel())
-        for c, h in upper_plate_boxes(cs.DM(scene.as_vector()))
+        for c, h in upper_plate_boxes(cs.DM(scene.as_vector()), WALL)
     ]
+    far_top = boxes[PLATE_SOLIDS.index("far")][0][2] + boxes[PLATE_SOLIDS.index("far")][1][2]
+    assert far_top == pytest.approx(WALL)
     margin = 0.01
     for _ in range(3):
         q, _ = random_state(robot)
-        got = np.asarray(knots.collision(q, scene.as_vector(), margin))
+        got = np.asarray(knots.collision(q, scene.as_vector(), margin, WALL))
         pin.framesForwardKinematics(robot.model, data, q)
         for i, sphere in enumerate(COLLISION_SPHERES):
             centre = data.oMf[robot.frame_id(sphere.frame)].act(np.array(sphere.offset))
@@ -145,3 +156,22 @@ def test_polygon_order_is_counter_clockwise(knots: KnotFunctions, robot: RobotMo
     x, y = corners[:, 0], corners[:, 1]
     signed_area = 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)
     assert signed_area > 0.0
+
+
+def test_a_contact_ball_is_exempt_only_from_the_plate_it_touches() -> None:
+    from trajopt.collision_spheres import sphere_index
+    from trajopt.collocation import _checked_entries
+
+    n, solids = len(COLLISION_SPHERES), len(PLATE_SOLIDS)
+    everything = set(range(n * solids))
+    assert set(_checked_entries(set())) == everything
+    touching = {("wheel", "lower"), ("FL_foot", "upper"), ("RR_foot", "lower")}
+    free = everything - set(_checked_entries(touching))
+    expected = {
+        PLATE_SOLIDS.index("lower") * n + sphere_index("arm_wheel"),
+        PLATE_SOLIDS.index("near") * n + sphere_index("FL_foot"),
+        PLATE_SOLIDS.index("near") * n + sphere_index("FL_calf_3"),
+        PLATE_SOLIDS.index("lower") * n + sphere_index("RR_foot"),
+        PLATE_SOLIDS.index("lower") * n + sphere_index("RR_calf_3"),
+    }
+    assert free == expected

@@ -13,7 +13,7 @@ import pytest
 
 from models import RobotModel
 from models.robot_description import FOOT_FRAMES, FOOT_RADIUS, WHEEL_RADIUS
-from trajopt.collision_spheres import COLLISION_SPHERES
+from trajopt.collision_spheres import COLLISION_SPHERES, contact_balls
 from trajopt.knot_functions import CONTACTS, KnotFunctions
 from trajopt.pipeline import PipelineConfig, solve_down, solve_up
 from trajopt.scene import ManwayScene
@@ -178,9 +178,12 @@ def test_balance_and_clearance(robot: RobotModel, down: TransitionSolution) -> N
             edge = b - a
             inside = (edge[0] * (com[1] - a[1]) - edge[1] * (com[0] - a[0])) / np.hypot(*edge)
             assert inside >= 0.02 - 1e-6, phase.name
+        touching = {b for c in phase.active for b in contact_balls(c, COLLISION_SPHERES)}
         for sphere in COLLISION_SPHERES:
-            if sphere.name.endswith("_foot") or sphere.name == "arm_wheel":
-                continue  # contact spheres touch their plate
+            if sphere.name in touching or sphere.name.endswith("_foot"):
+                continue  # a contact's balls touch its plate (a foot also where it lifts)
+            if sphere.name == "arm_wheel":
+                continue
             centre = data.oMf[robot.frame_id(sphere.frame)].act(np.array(sphere.offset))
             assert centre[2] + scene.spacing >= sphere.radius
             assert _clearance_to_upper_plate(centre, scene) >= sphere.radius - 1e-6, sphere.name
