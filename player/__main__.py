@@ -19,7 +19,7 @@ from models.robot_model import RobotModel
 
 
 def _walk_route(column_file: str, log_path: str, time_per_waypoint: float) -> int:
-    from player.control import InfeasibleQPError
+    from player.control import ControlError
     from player.locomotion import LocomotionStack, default_route
     from player.locomotion.walker import smoothstep
     from player.logging import McapLogger
@@ -87,7 +87,7 @@ def _walk_route(column_file: str, log_path: str, time_per_waypoint: float) -> in
                 reference = walker.update(state, goal)
                 try:
                     tau = controller.compute(state, reference)
-                except InfeasibleQPError as error:
+                except ControlError as error:  # an infeasible QP, an unreachable foot
                     log.event(state.time, "fault", text_detail=str(error))
                     print(f"FAULT: {error}; damping the joints", flush=True)
                     for _ in range(int(1.0 / backend.dt)):

@@ -17,8 +17,9 @@ Two controllers, both returning motor torques (n_act,) [N m or N] in
     tau = controller.compute(state, reference)   # IK -> QP_FBC -> Euler -> impedance
     state = backend.step(tau)
 
-``compute`` raises :class:`InfeasibleQPError` (a ``PlayerError``, carrying the QP) when the
-inverse-dynamics QP has no solution; the caller should then ``backend.damp()``. Stance feet
+``compute`` raises :class:`InfeasibleQPError` (a ``ControlError``, carrying the QP) when the
+inverse-dynamics QP has no solution, and :class:`UnreachableFootError` for a foot target no
+leg posture reaches; the caller should then ``backend.damp()``. Stance feet
 must be given at their footholds; at least three feet must be in stance (``reference.check()``
 validates shapes, finiteness and the stance count; ``compute`` does not, to save time). A
 stance foot is held still by the QP, so flag a foot as in stance only once it is down (end
@@ -38,7 +39,12 @@ what the stance feet do not carry) when ``tau_ff`` is None.
 """
 
 from player.control.contact_dynamics import ContactDynamics
-from player.control.exceptions import ControlError, InfeasibleQPError, InvalidReferenceError
+from player.control.exceptions import (
+    ControlError,
+    InfeasibleQPError,
+    InvalidReferenceError,
+    UnreachableFootError,
+)
 from player.control.inverse_dynamics_qp import (
     InverseDynamicsConfig,
     InverseDynamicsProblem,
@@ -48,6 +54,7 @@ from player.control.inverse_dynamics_qp import (
 from player.control.inverse_kinematics import InverseKinematics, InverseKinematicsConfig
 from player.control.joint_gains import JointGains
 from player.control.joint_integrator import JointIntegrator, JointIntegratorConfig
+from player.control.leg_kinematics import LegKinematics
 from player.control.reference import WholeBodyReference
 from player.control.transition_controller import FeedForward, TransitionController
 from player.control.whole_body_controller import (
@@ -73,8 +80,10 @@ __all__ = [
     "JointGains",
     "JointIntegrator",
     "JointIntegratorConfig",
+    "LegKinematics",
     "TaskGains",
     "TransitionController",
+    "UnreachableFootError",
     "WholeBodyController",
     "WholeBodyControllerConfig",
     "WholeBodyReference",

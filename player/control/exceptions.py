@@ -30,3 +30,17 @@ class InfeasibleQPError(ControlError):
         super().__init__(message)
         self.problem = problem
         self.status = status
+
+
+class UnreachableFootError(ControlError):
+    """A foot target that no leg posture reaches; the message names the leg and the distance.
+
+    Attributes:
+        leg: the leg's name (``FL``, ``FR``, ``RL``, ``RR``).
+        target_in_base: [m] (3,) the target, base frame.
+    """
+
+    def __init__(self, message: str, leg: str, target_in_base: tuple[float, float, float]) -> None:
+        super().__init__(message)
+        self.leg = leg
+        self.target_in_base = target_in_base

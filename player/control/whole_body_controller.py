@@ -2,7 +2,7 @@
 
 Per tick, for the measured state (q, v) and a :class:`WholeBodyReference`:
 
-1. :class:`InverseKinematics` gives q^d, v^d, a^d;
+1. :class:`InverseKinematics` (closed form per leg) gives q^d, v^d, a^d;
 2. desired accelerations, the floating base handled by pinocchio's ``difference``:
    :math:`\\ddot q^d = a^d + K_p (q^d \\ominus q) + K_d (v^d - v)`;
 3. :class:`InverseDynamicsQP` (the paper's QP_FBC) gives
@@ -122,6 +122,7 @@ class WholeBodyController:
 
         Raises:
             InfeasibleQPError: the QP has no solution this tick (the caller should damp).
+            UnreachableFootError: a foot target that no leg posture reaches.
         """
         if not self._started:
             self.reset(state)

@@ -66,6 +66,7 @@ class LocomotionStack:
 
         Raises:
             InfeasibleQPError: the whole-body QP has no solution (the caller should damp).
+            UnreachableFootError: a foot target that no leg posture reaches.
         """
         reference = self.walker.update(self.state, goal_in_world)
         tau = self.controller.compute(self.state, reference)

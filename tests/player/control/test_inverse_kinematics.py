@@ -5,6 +5,7 @@ import pinocchio as pin
 import pytest
 
 from models.robot_model import ARM_FOLDED
+from player.control.exceptions import UnreachableFootError
 from player.control.inverse_kinematics import InverseKinematics, InverseKinematicsConfig
 from player.control.reference import WholeBodyReference
 
@@ -39,7 +40,7 @@ def random_reference(robot, rng):
 
 def test_reaches_foot_targets_from_the_standing_posture(robot):
     rng = np.random.default_rng(8)
-    ik = InverseKinematics(robot, InverseKinematicsConfig(iterations=20, single_step_below=0.0))
+    ik = InverseKinematics(robot, InverseKinematicsConfig())
     for _ in range(5):
         reference, q_true = random_reference(robot, rng)
         ik.reset(robot.standing_configuration())
@@ -55,8 +56,8 @@ def test_reaches_foot_targets_from_the_standing_posture(robot):
 
 
 @pytest.mark.parametrize("speed", [1e-3, 1e-4])  # [m / tick]: several steps, or one
-def test_warm_start_tracks_a_moving_target_in_few_iterations(robot, speed):
-    """Default settings (a few Newton steps at most) follow a moving reference to 1 um."""
+def test_tracks_a_moving_target(robot, speed):
+    """The closed form follows a moving reference to 1 um, tick after tick."""
     rng = np.random.default_rng(9)
     reference, q_true = random_reference(robot, rng)
     ik = InverseKinematics(robot)
@@ -76,7 +77,7 @@ def test_warm_start_tracks_a_moving_target_in_few_iterations(robot, speed):
 def test_velocities_and_accelerations_match_finite_differences(robot):
     """p(q^d) moves with the reference foot velocity; J a^d + Jdot v^d is its acceleration."""
     rng = np.random.default_rng(10)
-    ik = InverseKinematics(robot, InverseKinematicsConfig(iterations=20, single_step_below=0.0))
+    ik = InverseKinematics(robot, InverseKinematicsConfig())
     model = robot.model
     for _ in range(3):
         reference, q_true = random_reference(robot, rng)
@@ -100,3 +101,18 @@ def test_velocities_and_accelerations_match_finite_differences(robot):
         ]
         acceleration = (along[0] - 2 * along[1] + along[2]) / step**2
         np.testing.assert_allclose(acceleration, reference.acceleration_feet_in_world, atol=1e-4)
+
+
+def test_an_unreachable_foot_target_names_the_leg(robot):
+    rng = np.random.default_rng(11)
+    reference, q_true = random_reference(robot, rng)
+    feet = reference.position_feet_in_world.copy()
+    feet[2, 2] -= 0.5  # RL foot half a metre below where it stands
+    far = WholeBodyReference(
+        position_base_in_world=reference.position_base_in_world,
+        rotation_base_to_world=reference.rotation_base_to_world,
+        stance=reference.stance,
+        position_feet_in_world=feet,
+    )
+    with pytest.raises(UnreachableFootError, match="leg RL"):
+        InverseKinematics(robot).solve(far, q_true)
