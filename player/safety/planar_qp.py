@@ -17,7 +17,10 @@ vertices. Stage 3 solves the QP above with the relaxed offsets. Inside the safe 
 (:math:`h_i \ge 0`, :math:`b_i \le 0`) :math:`\nu = 0` is feasible whenever the box holds
 0, so relaxation only happens from unsafe states.
 
-Stage 3 enumerates active sets exactly: the optimum is, for the active subset
+Inside the safe set with one half-plane cutting off the clipped reference (most binding
+ticks), the optimum over the box and that half-plane, on its line, is returned at once when
+it meets the other half-plane: a subset's optimum feasible for the whole problem is its
+optimum. Otherwise stage 3 enumerates active sets exactly: the optimum is, for the active subset
 :math:`S \subseteq \{1, 2\}` of half-planes, the minimiser of the distance with the lines
 of :math:`S` as equalities and the box: :math:`S = \emptyset` is a clip of :math:`k`, one
 line is a 1-D clip along it, two lines their intersection. Each candidate is optimal for
@@ -148,9 +151,35 @@ def solve_planar_cbf_qp(
         offset had to be lowered, and whether each half-plane is binding at the optimum.
     """
     tol = _FEASIBILITY_TOLERANCE
-    relaxed_1 = relaxed_2 = False
     n1 = g1x * g1x + g1y * g1y
     n2 = g2x * g2x + g2y * g2y
+    if (not use_1 or b1 <= 0.0) and (not use_2 or b2 <= 0.0):
+        # Fast path, the common binding case: inside the safe set (nothing to relax) with
+        # one half-plane cutting off the clipped reference. Then the optimum over the box
+        # and that half-plane lies on its line; if it meets the other half-plane too it
+        # is the optimum of the whole problem (a subset's optimum, feasible for it).
+        cx, cy = min(max(kx, lo_x), hi_x), min(max(ky, lo_y), hi_y)
+        ok_1 = not use_1 or g1x * cx + g1y * cy >= b1 - tol
+        ok_2 = not use_2 or g2x * cx + g2y * cy >= b2 - tol
+        found = False
+        if ok_2 and not ok_1 and n1 > _TINY_GRADIENT:
+            found, cx, cy = _line_candidate(kx, ky, g1x, g1y, b1, n1, lo_x, hi_x, lo_y, hi_y)
+            found = found and (not use_2 or g2x * cx + g2y * cy >= b2 - tol)
+        elif ok_1 and not ok_2 and n2 > _TINY_GRADIENT:
+            found, cx, cy = _line_candidate(kx, ky, g2x, g2y, b2, n2, lo_x, hi_x, lo_y, hi_y)
+            found = found and (not use_1 or g1x * cx + g1y * cy >= b1 - tol)
+        if found:
+            cx = min(max(cx, lo_x), hi_x)
+            cy = min(max(cy, lo_y), hi_y)
+            return (
+                cx,
+                cy,
+                False,
+                False,
+                use_1 and abs(g1x * cx + g1y * cy - b1) <= 1e-9 * (1.0 + abs(b1)),
+                use_2 and abs(g2x * cx + g2y * cy - b2) <= 1e-9 * (1.0 + abs(b2)),
+            )
+    relaxed_1 = relaxed_2 = False
     # ---------------------------------------------------------------- stage 1: h1 alone
     if use_1 and n1 <= _TINY_GRADIENT:
         relaxed_1 = b1 > tol

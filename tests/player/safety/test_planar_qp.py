@@ -70,6 +70,20 @@ def test_matches_the_cvxpy_solution() -> None:
     assert n_relaxed > 10  # the sample exercises the relaxation
 
 
+def test_inside_the_safe_set_the_fast_path_matches_the_cvxpy_solution() -> None:
+    """b <= 0 (inside the safe set): the one-binding-line shortcut gives the optimum."""
+    rng = np.random.default_rng(6)
+    n_binding = 0
+    for _ in range(300):
+        k, G, b, lo, hi, use = _random_problem(rng)
+        b = -np.abs(b)
+        x, y, relaxed_1, relaxed_2, active_1, active_2 = _solve(k, G, b, lo, hi, use)
+        assert not relaxed_1 and not relaxed_2
+        n_binding += active_1 != active_2
+        np.testing.assert_allclose([x, y], hierarchical_qp(k, G[use], b[use], lo, hi), atol=1e-6)
+    assert n_binding > 50  # the sample exercises one binding half-plane
+
+
 def test_relaxation_reaches_the_least_violation_of_the_higher_priority_row() -> None:
     rng = np.random.default_rng(5)
     for _ in range(2000):
