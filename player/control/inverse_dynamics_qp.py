@@ -50,6 +50,7 @@ _WARM = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
 _COLD = proxsuite.proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 _BITS = 1 << np.arange(N_FEET)  # stance set -> solver key
+_ALL_FEET = (1 << N_FEET) - 1  # key of the four-foot stance
 
 
 @dataclass(frozen=True, slots=True)
@@ -141,6 +142,12 @@ class InverseDynamicsQP:
         contiguous = bool(np.all(np.diff(actuated) == 1))
         self.actuated = slice(actuated[0], actuated[-1] + 1) if contiguous else actuated
         n_u = self.unactuated.size
+        # Unactuated rows of M as (destination, source) slice pairs: a slice copy is several
+        # times cheaper than a fancy-indexed take at this size.
+        self._unactuated_blocks = tuple(
+            (slice(start, start + size), slice(index, index + size))
+            for start, index, size in _runs(self.unactuated)
+        )
         self.n_eq = n_u + 3 * N_FEET
         self.n_in = n_act + 5 * N_FEET
         self.tau_max = robot.tau_max
@@ -167,10 +174,12 @@ class InverseDynamicsQP:
         ]
         self.weights[wheel] = config.weight_acceleration_wheel
         self.weights[nv:] = config.weight_force
-        self._diagonal = np.arange(n)
+        self._H_diagonal = self.problem.H.reshape(-1)[:: n + 1]  # a view of diag(H)
         self._TtW = np.zeros((n, n_act))
         self._scratch_n = np.zeros(n)
         self._fill_constant_rows()
+        self._stance_flags: list[bool] = []  # p.stance as a list, for a cheap comparison
+        self._key = 0  # solver key of the stance set
         self._set_stance(np.ones(N_FEET, dtype=bool))
         self._solvers: dict[int, proxsuite.proxqp.dense.QP] = {}
         self.retries = 0  # cold restarts after a failed warm-started solve
@@ -199,6 +208,8 @@ class InverseDynamicsQP:
         """Force columns of the contact rows and normal-force bounds for a new stance set."""
         p, cfg, n_u, nv = self.problem, self.config, self.unactuated.size, self.nv
         p.stance[:] = stance
+        self._stance_flags = p.stance.tolist()
+        self._key = int(p.stance @ _BITS)
         p.A[n_u:, nv:] = 0.0
         normal_rows = self.n_act + 4 * N_FEET
         for i in range(N_FEET):
@@ -225,28 +236,30 @@ class InverseDynamicsQP:
         """
         p, nv, n_act = self.problem, self.nv, self.n_act
         n_u = self.unactuated.size
+        M, J, h, A, b = terms.M, terms.J, terms.h, p.A, p.b
         # Torque map T x + t0 (T is the first rows of C) and its bounds.
-        p.T[:, :nv] = terms.M[self.actuated]
-        np.negative(terms.J[:, self.actuated].T, out=p.T[:, nv:])
-        p.t0[:] = terms.h[self.actuated]
+        p.T[:, :nv] = M[self.actuated]
+        np.negative(J[:, self.actuated].T, out=p.T[:, nv:])
+        p.t0[:] = h[self.actuated]
         np.subtract(-self.tau_max, p.t0, out=p.lower[:n_act])
         np.subtract(self.tau_max, p.t0, out=p.upper[:n_act])
         # Unactuated dynamics rows.
-        np.take(terms.M, self.unactuated, axis=0, out=p.A[:n_u, :nv])
-        np.negative(np.take(terms.J, self.unactuated, axis=1).T, out=p.A[:n_u, nv:])
-        np.negative(np.take(terms.h, self.unactuated), out=p.b[:n_u])
+        for rows, source in self._unactuated_blocks:
+            A[rows, :nv] = M[source]
+            np.negative(J[:, source].T, out=A[rows, nv:])
+            np.negative(h[source], out=b[rows])
         # Contact rows (stance) or zero force (swing); normal-force bounds.
-        p.A[n_u:, :nv] = terms.J
-        np.negative(terms.Jdot_v, out=p.b[n_u:])
-        if not np.array_equal(stance, p.stance):
+        A[n_u:, :nv] = J
+        np.negative(terms.Jdot_v, out=b[n_u:])
+        if stance.tolist() != self._stance_flags:
             self._set_stance(stance)
-        if not p.stance.all():
-            p.A[self._swing_rows, :nv] = 0.0
-            p.b[self._swing_rows] = 0.0
+        if self._key != _ALL_FEET:
+            A[self._swing_rows, :nv] = 0.0
+            b[self._swing_rows] = 0.0
         # Cost.
         np.multiply(p.T.T, self.config.weight_torque, out=self._TtW)
         np.matmul(self._TtW, p.T, out=p.H)
-        p.H[self._diagonal, self._diagonal] += self.weights
+        self._H_diagonal += self.weights
         np.matmul(self._TtW, p.t0, out=p.g)
         np.multiply(self.weights[:nv], qdd_desired, out=self._scratch_n[:nv])
         p.g[:nv] -= self._scratch_n[:nv]
@@ -271,8 +284,7 @@ class InverseDynamicsQP:
             InfeasibleQPError: the solver did not converge (infeasible problem, iteration
                 limit, or non-finite result); the error carries a copy of the problem.
         """
-        p = self.problem
-        key = int(p.stance @ _BITS)
+        p, key = self.problem, self._key
         qp = self._solvers.get(key)
         if qp is None:
             qp = self._solvers[key] = self._new_solver()
@@ -296,12 +308,26 @@ class InverseDynamicsQP:
                     p.copy(),
                     status.name,
                 )
-        self.x[:] = qp.results.x
+        results = qp.results
+        self.x[:] = results.x
         np.matmul(p.T, self.x, out=self.solution.tau)
         self.solution.tau += p.t0
-        self.solution.iterations = int(qp.results.info.iter)
+        self.solution.iterations = results.info.iter
         return self.solution
 
     @staticmethod
     def _solved(qp: proxsuite.proxqp.dense.QP) -> bool:
-        return bool(qp.results.info.status == _SOLVED and math.isfinite(float(qp.results.x.sum())))
+        results = qp.results
+        return results.info.status == _SOLVED and math.isfinite(float(results.x.sum()))
+
+
+def _runs(indices: np.ndarray) -> list[tuple[int, int, int]]:
+    """Runs of consecutive indices as (position in ``indices``, first index, length)."""
+    runs: list[tuple[int, int, int]] = []
+    for position, index in enumerate(indices.tolist()):
+        if runs and runs[-1][1] + runs[-1][2] == index:
+            start, first, size = runs[-1]
+            runs[-1] = (start, first, size + 1)
+        else:
+            runs.append((position, index, 1))
+    return runs
