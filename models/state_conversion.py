@@ -7,7 +7,7 @@ joint rates]``. MuJoCo (free joint): ``qpos = [p (3), quat wxyz (4), joints]``,
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -29,6 +29,16 @@ class StateConversion:
     mj_of_pin: np.ndarray
     qpos_offset: int = 0
     qvel_offset: int = 0
+    # Gather maps, MuJoCo vector -> pinocchio vector, for a single take per conversion.
+    _q_from_qpos: np.ndarray = field(init=False, repr=False, compare=False)
+    _v_from_qvel: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        joints = np.asarray(self.mj_of_pin)
+        object.__setattr__(
+            self, "_q_from_qpos", np.concatenate(([0, 1, 2, 4, 5, 6, 3], 7 + joints))
+        )
+        object.__setattr__(self, "_v_from_qvel", np.concatenate((np.arange(6), 6 + joints)))
 
     @classmethod
     def from_names(
@@ -68,20 +78,12 @@ class StateConversion:
 
     def qpos_to_q(self, qpos: np.ndarray) -> np.ndarray:
         """The robot's slice of MuJoCo qpos -> pinocchio q."""
-        q = np.empty_like(qpos)
-        q[:3] = qpos[:3]
-        q[3:6] = qpos[4:7]
-        q[6] = qpos[3]
-        q[7:] = qpos[7 + self.mj_of_pin]
-        return q
+        return qpos.take(self._q_from_qpos)
 
     def qvel_to_v(self, qvel: np.ndarray, q: np.ndarray) -> np.ndarray:
         """MuJoCo qvel -> pinocchio v (the base's linear velocity rotated into the base)."""
-        v = np.empty_like(qvel)
-        rotation = _rotation_from_xyzw(q[3:7])
-        v[:3] = rotation.T @ qvel[:3]
-        v[3:6] = qvel[3:6]
-        v[6:] = qvel[6 + self.mj_of_pin]
+        v = qvel.take(self._v_from_qvel)
+        v[:3] = _rotate_to_body(q[3:7], v[:3])
         return v
 
     def v_to_qvel(self, v: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -111,4 +113,19 @@ def _rotation_from_xyzw(quat: np.ndarray) -> np.ndarray:
             [xy + wz, 1.0 - xx - zz, yz - wx],
             [xz - wy, yz + wx, 1.0 - xx - yy],
         ]
+    )
+
+
+def _rotate_to_body(quat: np.ndarray, vector: np.ndarray) -> tuple[float, float, float]:
+    """R^T u for the rotation of the quaternion (xyzw, any norm) and u (3,), in floats."""
+    x, y, z, w = quat.tolist()
+    ux, uy, uz = vector.tolist()
+    scale = 2.0 / (x * x + y * y + z * z + w * w)  # also normalises the quaternion
+    xx, yy, zz = scale * x * x, scale * y * y, scale * z * z
+    xy, xz, yz = scale * x * y, scale * x * z, scale * y * z
+    wx, wy, wz = scale * w * x, scale * w * y, scale * w * z
+    return (
+        (1.0 - yy - zz) * ux + (xy + wz) * uy + (xz - wy) * uz,
+        (xy - wz) * ux + (1.0 - xx - zz) * uy + (yz + wx) * uz,
+        (xz + wy) * ux + (yz - wx) * uy + (1.0 - xx - yy) * uz,
     )

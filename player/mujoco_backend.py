@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -51,6 +52,10 @@ class MujocoBackend(Backend):
         self.actuator_ids = np.array(
             [self.model.actuator(n.removesuffix("_joint")).id for n in robot.actuated_joint_names]
         )
+        ids = self.actuator_ids
+        consecutive = ids.size > 0 and bool(np.all(np.diff(ids) == 1))
+        # A slice writes ctrl without fancy indexing when the actuators are in joint order.
+        self._ctrl: slice | np.ndarray = slice(ids[0], ids[-1] + 1) if consecutive else ids
         self._dof = np.array(
             [self.model.jnt_dofadr[self.model.joint(n).id] for n in robot.actuated_joint_names]
         )
@@ -91,12 +96,15 @@ class MujocoBackend(Backend):
     def step(self, tau: np.ndarray) -> RobotState:
         if not self._started:
             raise BackendError("MujocoBackend.step called before reset")
-        if tau.shape != self.actuator_ids.shape or not np.all(np.isfinite(tau)):
+        # A sum is finite only if every entry is (the cheap test; exact one if it fails).
+        if tau.shape != self.actuator_ids.shape or (
+            not math.isfinite(float(tau.sum())) and not np.all(np.isfinite(tau))
+        ):
             raise BackendError(
                 f"motor command must be {self.actuator_ids.shape[0]} finite "
                 f"torques, got shape {tau.shape} with values {tau}"
             )
-        self.data.ctrl[self.actuator_ids] = tau
+        self.data.ctrl[self._ctrl] = tau
         for _ in range(self.config.substeps):
             mujoco.mj_step(self.model, self.data)
         return self.state()
