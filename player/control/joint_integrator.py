@@ -10,6 +10,9 @@ keep the integrated references from drifting (time constants 1 / (2 pi f)):
 
 with :math:`\\alpha = 1 - e^{-2 \\pi f dt}`, then :math:`|v^n - v| \\le \\Delta v_{max}` and
 :math:`|q^n - q| \\le \\Delta q_{max}` so that the impedance law's correction stays bounded.
+Computed as the errors themselves, e.g. :math:`v^n - v = (1 - \\alpha_v)(v^n - v) +
+\\ddot q^\\star dt` (the same recursion in fewer array operations), which the impedance law
+reads as ``v_error`` and ``q_error``.
 """
 
 from __future__ import annotations
@@ -47,28 +50,36 @@ class JointIntegrator:
         self.alpha_q = 1.0 - math.exp(-2.0 * math.pi * config.position_leak_frequency * dt)
         self.q_n = np.zeros(n)
         self.v_n = np.zeros(n)
+        self.q_error = np.zeros(n)  # [rad or m] q^n - q after the last step
+        self.v_error = np.zeros(n)  # [rad/s or m/s] v^n - v after the last step
+        self._keep_v = 1.0 - self.alpha_v
+        self._keep_q = 1.0 - self.alpha_q
         self._scratch = np.zeros(n)
 
     def reset(self, q: np.ndarray, v: np.ndarray) -> None:
         """Start from the measured joint positions q (n,) and rates v (n,)."""
         self.q_n[:] = q
         self.v_n[:] = v
+        self.q_error[:] = 0.0
+        self.v_error[:] = 0.0
 
     def step(self, qdd: np.ndarray, q: np.ndarray, v: np.ndarray) -> None:
         """One Euler step with accelerations qdd (n,) from measured q (n,), v (n,)."""
-        cfg, scratch = self.config, self._scratch
-        self.v_n *= 1.0 - self.alpha_v
-        self.v_n += self.alpha_v * v
-        self.v_n += self.dt * qdd
-        np.subtract(self.v_n, v, out=scratch)
-        _clip(scratch, cfg.max_velocity_error)
-        np.add(v, scratch, out=self.v_n)
-        self.q_n *= 1.0 - self.alpha_q
-        self.q_n += self.alpha_q * q
-        self.q_n += self.dt * self.v_n
-        np.subtract(self.q_n, q, out=scratch)
-        _clip(scratch, cfg.max_position_error)
-        np.add(q, scratch, out=self.q_n)
+        cfg, scratch, dt = self.config, self._scratch, self.dt
+        error = self.v_error  # (1 - alpha_v)(v^n - v) + qdd dt, bounded
+        np.subtract(self.v_n, v, out=error)
+        error *= self._keep_v
+        np.multiply(qdd, dt, out=scratch)
+        error += scratch
+        _clip(error, cfg.max_velocity_error)
+        np.add(v, error, out=self.v_n)
+        error = self.q_error  # (1 - alpha_q)(q^n - q) + v^n dt, bounded
+        np.subtract(self.q_n, q, out=error)
+        error *= self._keep_q
+        np.multiply(self.v_n, dt, out=scratch)
+        error += scratch
+        _clip(error, cfg.max_position_error)
+        np.add(q, error, out=self.q_n)
 
 
 def _clip(values: np.ndarray, bound: float) -> None:

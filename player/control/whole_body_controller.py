@@ -146,10 +146,8 @@ class WholeBodyController:
         integrator = self.integrator
         integrator.step(solution.qdd[self.act_v], q_act, v_act)
         tau, scratch = self.tau, self._scratch_act
-        np.subtract(integrator.q_n, q_act, out=tau)
-        tau *= self.kp_imp
-        np.subtract(integrator.v_n, v_act, out=scratch)
-        scratch *= self.kd_imp
+        np.multiply(self.kp_imp, integrator.q_error, out=tau)  # q^n - q
+        np.multiply(self.kd_imp, integrator.v_error, out=scratch)  # v^n - v
         tau += scratch
         tau += solution.tau
         np.minimum(np.maximum(tau, self._tau_min, out=tau), self.tau_max, out=tau)
