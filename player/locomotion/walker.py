@@ -221,14 +221,20 @@ class QuasiStaticWalker:
             elapsed = 0.0
         plan = self.last_plan
 
-        sway_rate = np.zeros(2)
+        sway = self.sway
         if self._swinging:
-            self.sway[:] = self._sway_target
-        else:
+            sway[:] = self._sway_target
+            rate_x = rate_y = 0.0  # [m/s]
+        else:  # on floats: this runs every tick
             blend, rate = smoothstep(elapsed / self._shift_now)
-            delta = self._sway_target - self._sway_start
-            self.sway[:] = self._sway_start + blend * delta
-            sway_rate = rate / self._shift_now * delta
+            (start_x, start_y), (target_x, target_y) = (
+                self._sway_start.tolist(),
+                self._sway_target.tolist(),
+            )
+            delta_x, delta_y = target_x - start_x, target_y - start_y
+            sway[0], sway[1] = start_x + blend * delta_x, start_y + blend * delta_y
+            rate = rate / self._shift_now
+            rate_x, rate_y = rate * delta_x, rate * delta_y
 
         feet = self.footholds.copy()
         feet_velocity = np.zeros((4, 3))
@@ -242,8 +248,8 @@ class QuasiStaticWalker:
         return WholeBodyReference(
             position_base_in_world=np.array(
                 [
-                    self.phi[0] + self.sway[0],
-                    self.phi[1] + self.sway[1],
+                    self.phi[0] + sway[0],
+                    self.phi[1] + sway[1],
                     self.plate_height + self.config.base_height,
                 ]
             ),
@@ -252,6 +258,6 @@ class QuasiStaticWalker:
             position_feet_in_world=feet,
             velocity_feet_in_world=feet_velocity,
             acceleration_feet_in_world=feet_acceleration,
-            velocity_base_in_world=np.array([nu_x + sway_rate[0], nu_y + sway_rate[1], 0.0]),
+            velocity_base_in_world=np.array([nu_x + rate_x, nu_y + rate_y, 0.0]),
             angular_velocity_base_in_world=np.array([0.0, 0.0, look_rate]),
         )
