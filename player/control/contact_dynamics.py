@@ -34,7 +34,6 @@ class ContactDynamics:
         h: (nv,) Coriolis, centrifugal and gravity terms [N, N m].
         J: (12, nv) stacked foot Jacobians, rows 3 i .. 3 i + 2 for foot i [m / rad or -].
         Jdot_v: (12,) stacked :math:`\\dot J_i v` [m/s^2].
-        position_feet_in_world: (4, 3) [m] foot-sphere centres.
     """
 
     def __init__(self, robot: RobotModel) -> None:
@@ -47,7 +46,6 @@ class ContactDynamics:
         self.h = np.zeros(nv)
         self.J = np.zeros((3 * nf, nv))
         self.Jdot_v = np.zeros(3 * nf)
-        self.position_feet_in_world = np.zeros((nf, 3))
         self._zero_acceleration = np.zeros(nv)
 
     def update(self, q: np.ndarray, v: np.ndarray) -> None:
@@ -57,9 +55,19 @@ class ContactDynamics:
         self.M[:] = pin.crba(model, data, q)
         self.h[:] = pin.nonLinearEffects(model, data, q, v)
         pin.computeJointJacobians(model, data)
-        pin.updateFramePlacements(model, data)
         for i, frame in enumerate(self.foot_ids):
             rows = slice(3 * i, 3 * i + 3)
             self.J[rows] = pin.getFrameJacobian(model, data, frame, _LWA)[:3]
             self.Jdot_v[rows] = pin.getFrameClassicalAcceleration(model, data, frame, _LWA).linear
-            self.position_feet_in_world[i] = data.oMf[frame].translation
+
+    @property
+    def position_feet_in_world(self) -> np.ndarray:
+        """(4, 3) [m] foot-sphere centres at the last update, as a new array.
+
+        Computed on access from the last update's kinematics: the controller does not need
+        them, so the 1 kHz tick does not pay for them.
+        """
+        model, data = self.model, self.data
+        return np.array(
+            [pin.updateFramePlacement(model, data, frame).translation for frame in self.foot_ids]
+        )
