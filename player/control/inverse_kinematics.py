@@ -3,7 +3,7 @@ r"""``InverseKinematics``: joint references q^d, v^d, a^d from base and foot ref
 The base part of q^d is the reference pose itself; the arm is held at ``ARM_FOLDED`` and
 the passive wheel where it is. Each leg's three joints come from the closed form of
 :class:`~player.control.leg_kinematics.LegKinematics` for the foot target in the base frame,
-:math:`p_i^b = R^\top (p_i^{ref} - p_{base})`, clipped to the joint limits.
+:math:`p_i^b = R^\top (p_i^{ref} - p_{base})`, within the joint limits.
 
 Velocities and accelerations, with :math:`v_b, \omega` the base's velocity in the base frame
 (pinocchio's free-flyer convention), :math:`p_i` the foot in the base frame, :math:`J_i`
@@ -80,12 +80,6 @@ class InverseKinematics:
             ]
         )
         self.leg_q, self.leg_v = _as_slice(leg_q), _as_slice(leg_v)
-        lower, upper = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
-        # [rad] per leg, (lower, upper) of each joint, as floats.
-        self._limits = tuple(
-            tuple((float(lower[k]), float(upper[k])) for k in leg_q[3 * i : 3 * i + 3])
-            for i in range(len(self.legs))
-        )
         self.arm_q = np.array([robot.joint_q_index(n) for n in ARM_FOLDED])
         self.arm_folded = np.array(list(ARM_FOLDED.values()))
         self.passive_q = np.array(
@@ -146,9 +140,8 @@ class InverseKinematics:
         angles: list[float] = []
         rates: list[float] = []
         accelerations: list[float] = []
-        for leg, limits, target, velocity, acceleration in zip(
+        for leg, target, velocity, acceleration in zip(
             self.legs,
-            self._limits,
             reference.position_feet_in_world.tolist(),
             reference.velocity_feet_in_world.tolist(),
             reference.acceleration_feet_in_world.tolist(),
@@ -160,10 +153,6 @@ class InverseKinematics:
                 r01 * x + r11 * y + r21 * z,
                 r02 * x + r12 * y + r22 * z,
             )
-            (lo1, hi1), (lo2, hi2), (lo3, hi3) = limits
-            q1 = lo1 if q1 < lo1 else (hi1 if q1 > hi1 else q1)
-            q2 = lo2 if q2 < lo2 else (hi2 if q2 > hi2 else q2)
-            q3 = lo3 if q3 < lo3 else (hi3 if q3 > hi3 else q3)
             angles += (q1, q2, q3)
             points = leg.points(q1, q2, q3)
             px, py, pz = points[4]

@@ -22,10 +22,11 @@ Inverse, for a target :math:`p`, with :math:`u = p - h` and
    so :math:`q_2 = \operatorname{atan2}(w_x, w_z) - \operatorname{atan2}(e_x, e_z)` with
    :math:`e = c + R_y(q_3) f`.
 
-Each angle is wrapped into the :math:`2\pi` window centred on its joint range (joint limits
-are not applied here). A target that no angles reach (inside the hip's lateral offset, or
-nearer or farther from the thigh joint than the knee allows) raises
-:class:`UnreachableFootError`.
+Each angle is wrapped into the :math:`2\pi` window centred on its joint range, then clipped
+to that range, hip first: the knee and thigh are solved for the clipped hip angle and the
+thigh for the clipped knee angle, so a saturated leg still points its foot at the target.
+A target that no angles reach (inside the hip's lateral offset, or nearer or farther from
+the thigh joint than the knee allows) raises :class:`UnreachableFootError`.
 
 Rates, in the base frame with :math:`a = R_x(q_1) e_y` the thigh and knee axis and
 :math:`P_2, P_3, p` the thigh joint, knee and foot: the Jacobian is
@@ -71,8 +72,10 @@ class LegKinematics:
         thigh: [m] thigh joint in the hip's frame.
         calf: [m] knee joint in the thigh's frame.
         foot: [m] foot-sphere centre in the calf's frame.
-        centre: [rad] middle of each joint's range (hip, thigh, knee); angles are wrapped
-            into [centre - pi, centre + pi).
+        lower: [rad] lower limit of each joint (hip, thigh, knee).
+        upper: [rad] upper limit of each joint.
+        centre: [rad] middle of each joint's range; angles are wrapped into
+            [centre - pi, centre + pi).
         knee_side: +1 or -1, the side of the knee's bend (the one holding its range).
         reach: [m] (shortest, longest) distance from the thigh joint to the foot centre in
             the leg's x-z plane.
@@ -83,6 +86,8 @@ class LegKinematics:
     thigh: Vector
     calf: Vector
     foot: Vector
+    lower: Angles
+    upper: Angles
     centre: Angles
     knee_side: float
     reach: tuple[float, float]
@@ -113,15 +118,19 @@ class LegKinematics:
         q_index = [model.joints[i].idx_q for i in ids]
         lower, upper = model.lowerPositionLimit[q_index], model.upperPositionLimit[q_index]
         centre = tuple(float(x) for x in 0.5 * (lower + upper))
+        limits = (tuple(float(x) for x in lower), tuple(float(x) for x in upper))
         phi = math.atan2(calf[0] * toe[2] - calf[2] * toe[0], calf[0] * toe[0] + calf[2] * toe[2])
         knee_side = 1.0 if _wrap(centre[2] - phi, 0.0) >= 0.0 else -1.0
         calf_length, foot_length = math.hypot(calf[0], calf[2]), math.hypot(toe[0], toe[2])
         reach = (abs(calf_length - foot_length), calf_length + foot_length)
-        return cls(leg, hip, thigh, calf, toe, centre, knee_side, reach)  # type: ignore[arg-type]
+        return cls(leg, hip, thigh, calf, toe, *limits, centre, knee_side, reach)  # type: ignore[arg-type]
 
     # ------------------------------------------------------------------ positions
     def inverse(self, x: float, y: float, z: float) -> Angles:
         """Joint angles (q1, q2, q3) [rad] that put the foot centre at (x, y, z) [m], base frame.
+
+        The angles are within the joint limits (see the module docstring for a target that
+        needs more).
 
         Raises:
             UnreachableFootError: no angles reach the target.
@@ -140,7 +149,9 @@ class LegKinematics:
                 self.name,
                 (x, y, z),
             )
+        (lo1, lo2, lo3), (hi1, hi2, hi3), centre = self.lower, self.upper, self.centre
         q1 = math.atan2(uz, uy) + math.acos(max(-1.0, min(1.0, lateral / radius)))
+        q1 = min(max(_wrap(q1, centre[0]), lo1), hi1)
         s1, c1 = math.sin(q1), math.cos(q1)
         wx, wz = ux - tx, -s1 * uy + c1 * uz - tz
         calf_2, foot_2 = cx * cx + cz * cz, fx * fx + fz * fz
@@ -157,11 +168,11 @@ class LegKinematics:
             )
         cosine = (distance * distance - calf_2 - foot_2) / (2.0 * math.sqrt(calf_2 * foot_2))
         q3 = math.atan2(b, a) + self.knee_side * math.acos(max(-1.0, min(1.0, cosine)))
+        q3 = min(max(_wrap(q3, centre[2]), lo3), hi3)
         s3, c3 = math.sin(q3), math.cos(q3)
         ex, ez = cx + fx * c3 + fz * s3, cz - fx * s3 + fz * c3
         q2 = math.atan2(wx, wz) - math.atan2(ex, ez)
-        centre = self.centre
-        return _wrap(q1, centre[0]), _wrap(q2, centre[1]), _wrap(q3, centre[2])
+        return q1, min(max(_wrap(q2, centre[1]), lo2), hi2), q3
 
     def points(self, q1: float, q2: float, q3: float) -> LegPoints:
         """(sin q1, cos q1, thigh joint, knee, foot centre), points [m] in the base frame."""

@@ -61,21 +61,23 @@ def test_forward_matches_pinocchio(robot, legs):
 
 
 def test_inverse_round_trip_at_random_reachable_points(robot, legs):
-    """FK(IK(p)) = p to 1e-9 m; on the inverse's branch the angles themselves come back."""
+    """Targets from random postures in the joint limits with the foot below the hip (the
+    branch the closed form picks): FK(IK(p)) = p to 1e-9 m and the angles come back."""
     rng = np.random.default_rng(1)
     checked = 0
     for _ in range(200):
         q = random_posture(robot, rng)
         for leg in legs:
             q_index, _ = leg_indices(robot, leg.name)
+            if not below_hip(leg, q[q_index]):
+                continue
             target = foot_in_base(robot, q, leg.name)
             angles = leg.inverse(*target)
             reached = q.copy()
             reached[q_index] = angles
             np.testing.assert_allclose(foot_in_base(robot, reached, leg.name), target, atol=1e-9)
-            if below_hip(leg, q[q_index]):
-                np.testing.assert_allclose(angles, q[q_index], atol=1e-9)
-                checked += 1
+            np.testing.assert_allclose(angles, q[q_index], atol=1e-9)
+            checked += 1
     assert checked > 200
 
 
@@ -132,3 +134,17 @@ def test_an_unreachable_target_raises_a_clear_error(legs, offset, match):
     assert isinstance(caught.value, ControlError)
     assert caught.value.leg == "FL"
     assert "leg FL" in str(caught.value)
+
+
+def test_a_saturated_knee_keeps_the_foot_pointed_at_the_target(legs):
+    """0.37 m straight below the thigh joint needs a straighter knee than its range allows:
+    the knee stops at its limit and the thigh aims the foot at the target."""
+    leg = legs[0]
+    thigh = np.array(leg.hip) + leg.thigh
+    target = thigh + [0.0, 0.0, -0.37]
+    q1, q2, q3 = leg.inverse(*target)
+    assert q3 == leg.upper[2]  # the straightest knee
+    assert all(lo <= q <= hi for q, lo, hi in zip((q1, q2, q3), leg.lower, leg.upper, strict=True))
+    _, _, thigh_joint, _, foot = leg.points(q1, q2, q3)
+    towards = (np.array(foot) - thigh_joint) / np.linalg.norm(np.array(foot) - thigh_joint)
+    np.testing.assert_allclose(towards, [0.0, 0.0, -1.0], atol=1e-12)
