@@ -1,9 +1,13 @@
 """Speed of the whole-body controller: one tick (state -> IK -> QP -> torques) and its parts.
 
 The robot, on the top tray in MuJoCo, shifts its body over a support triangle, lifts a foot
-and puts it back (4- and 3-foot stances), while every tick is timed. In the same run, the
-QP of sampled ticks is re-solved by cvxpy (parameterised, DPP, Clarabel) and by proxsuite
-in the paper's original variables (qdd, tau, F), to compare with the eliminated form.
+and puts it back (4- and 3-foot stances), while every tick is timed. In the same run, a
+second pass of the same (deterministic) motion re-solves the QP of sampled ticks by cvxpy
+(parameterised, DPP, Clarabel) and of every other tick by proxsuite in the paper's original
+variables (qdd, tau, F), to compare with the eliminated form; the ratios use that pass's
+own controller timings. The passes are separate because the comparison solves, run
+between two ticks, evict the controller's data from the caches and inflate its timings
+(by ~20-40 % at the median on the 2-core machine).
 """
 
 from __future__ import annotations
@@ -150,28 +154,44 @@ def _figure(value: float, unit: str, note: str) -> dict:
     return {"value": float(value), "unit": unit, "note": note}
 
 
+def _start(robot: RobotModel, backend: MujocoBackend, friction: float):
+    state = backend.reset()
+    controller = WholeBodyController(robot, friction, backend.dt)
+    controller.reset(state)
+    return state, controller
+
+
 def run() -> dict[str, dict]:
     robot = RobotModel()
     column = default_column()
     backend = MujocoBackend(column, robot)
-    state = backend.reset()
-    controller = WholeBodyController(robot, column.friction, backend.dt)
-    controller.reset(state)
+    state, controller = _start(robot, backend, column.friction)
     terms = ContactDynamics(robot)
     terms.update(state.q, state.v)
-    full = _FullFormQP(controller)
     references = list(_references(state, terms.position_feet_in_world.copy(), backend.dt))
-    qp = controller.qp
-    reference_cvxpy = _CvxpyQP(qp.n, qp.n_eq, qp.n_in)
-    sample_every = len(references) // SAMPLES_CVXPY
-    ticks, cpu, parts, steps, full_solve, cvxpy_solve = [], [], [], [], [], []
-    force_error = 0.0
-    for k, reference in enumerate(references):
+    # Pass 1: the controller and the MuJoCo step alone, timed.
+    ticks, cpu, parts, steps = [], [], [], []
+    for reference in references:
         start, start_cpu = time.perf_counter(), time.thread_time()
         tau = controller.compute(state, reference)
         ticks.append(time.perf_counter() - start)
         cpu.append(time.thread_time() - start_cpu)
         parts.append(controller.timings.copy())
+        start = time.perf_counter()
+        state = backend.step(tau)
+        steps.append(time.perf_counter() - start)
+    retries = controller.qp.retries
+    # Pass 2: the same motion again, with the comparison solves between the ticks.
+    state, controller = _start(robot, backend, column.friction)
+    full = _FullFormQP(controller)
+    qp = controller.qp
+    reference_cvxpy = _CvxpyQP(qp.n, qp.n_eq, qp.n_in)
+    sample_every = len(references) // SAMPLES_CVXPY
+    full_solve, cvxpy_solve, compared_solve = [], [], []
+    force_error = 0.0
+    for k, reference in enumerate(references):
+        tau = controller.compute(state, reference)
+        compared_solve.append(controller.timings[PARTS.index("solve")])
         if k % sample_every == 0:
             start = time.perf_counter()
             x = reference_cvxpy.solve(qp.problem)
@@ -182,9 +202,7 @@ def run() -> dict[str, dict]:
             start = time.perf_counter()
             full.solve(reference.stance)
             full_solve.append(time.perf_counter() - start)
-        start = time.perf_counter()
         state = backend.step(tau)
-        steps.append(time.perf_counter() - start)
     ticks_us = np.array(ticks) * 1e6
     parts_us = np.array(parts) * 1e6
     qp_us = parts_us[:, PARTS.index("build")] + parts_us[:, PARTS.index("solve")]
@@ -222,7 +240,7 @@ def run() -> dict[str, dict]:
         results[f"control_{name}_p99"] = _figure(
             np.percentile(parts_us[:, i], 99), "us", notes[name]
         )
-    solve_us = parts_us[:, PARTS.index("solve")]
+    solve_us = np.array(compared_solve) * 1e6  # the comparison pass's own solves
     full_us = np.array(full_solve) * 1e6
     cvxpy_us = np.array(cvxpy_solve) * 1e6
     results.update(
@@ -237,12 +255,17 @@ def run() -> dict[str, dict]:
             "control_qp_cvxpy_ratio": _figure(
                 np.median(cvxpy_us) / np.median(solve_us),
                 "x",
-                "cvxpy median / proxsuite median, same run",
+                "cvxpy median / proxsuite median, same pass",
             ),
             "control_qp_cvxpy_force_difference": _figure(
                 force_error, "N", "largest foot-force difference vs cvxpy"
             ),
-            "control_qp_retries": _figure(qp.retries, "count", "cold restarts of the QP solver"),
+            "control_qp_proxsuite_median_comparison_pass": _figure(
+                np.median(solve_us), "us", "controller's QP solve in the comparison pass"
+            ),
+            "control_qp_retries": _figure(
+                retries + qp.retries, "count", "cold restarts of the QP solver, both passes"
+            ),
         }
     )
     return results
