@@ -130,6 +130,33 @@ def _walk_route(column_file: str, log_path: str, time_per_waypoint: float) -> in
     return 0
 
 
+def _play_transition(name: str, tray: int, column_file: str, log_path: str) -> int:
+    import library
+    from player.transition_run import play_transition
+
+    column = load_column(column_file)
+    Path(log_path).parent.mkdir(parents=True, exist_ok=True)
+    print(f"-> playing {name!r} through the manway of tray {tray} in MuJoCo", flush=True)
+    try:
+        outcome = play_transition(RobotModel(), column, name, tray, log_path)
+    except (library.LibraryError, ValueError) as error:
+        print(f"error: {error}")
+        return 2
+    roll, pitch = outcome.roll_pitch
+    heights = ", ".join(f"{h:.3f}" for h in outcome.feet_heights)
+    trays = ", ".join(f"{t.height:.3f}" for t in column.trays)
+    print(
+        f"   feet at z = {heights} m (trays at {trays} m); base {100 * outcome.base_error:.1f} "
+        f"cm from the plan, roll {roll:+.3f}, pitch {pitch:+.3f} rad; torque <= "
+        f"{outcome.max_torque_ratio:.2f} of the limits; trunk touched a plate: "
+        f"{'yes' if outcome.trunk_touched_plate else 'no'}; log: {log_path}"
+    )
+    if outcome.fault:
+        print(f"FAULT: {outcome.fault}; the joints were damped")
+        return 1
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m player", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
@@ -144,11 +171,22 @@ def main(argv: list[str] | None = None) -> int:
         default=90.0,
         help="simulated time allowed per waypoint [s]",
     )
+    transition = commands.add_parser(
+        "transition", help="play a library transition (down, up) in MuJoCo"
+    )
+    transition.add_argument("name", help="library trajectory, e.g. down or up")
+    transition.add_argument("--tray", type=int, default=0, help="upper tray of the transition")
+    transition.add_argument("--column", default=str(DEFAULT_COLUMN_FILE), help="column TOML file")
+    transition.add_argument(
+        "--log", default=str(Path("logs") / "transition.mcap"), help="MCAP log file to write"
+    )
     plot = commands.add_parser("plot", help="draw a mission log as a PNG")
     plot.add_argument("log", help="MCAP log written by `mission`")
     plot.add_argument("--column", default=str(DEFAULT_COLUMN_FILE), help="column TOML file")
     plot.add_argument("--out", default=None, help="PNG to write (default: beside the log)")
     args = parser.parse_args(argv)
+    if args.command == "transition":
+        return _play_transition(args.name, args.tray, args.column, args.log)
     if args.command == "plot":
         from player.mission_plot import plot_mission
 

@@ -76,7 +76,13 @@ def play_transition(
     Raises:
         library.LibraryError: the trajectory is missing, corrupt or made for another
             robot or column.
+        ValueError: ``tray_index`` has no tray below it.
     """
+    if not 0 <= tray_index < column.n_trays - 1:
+        raise ValueError(
+            f"tray {tray_index}: a transition needs a tray below it (the column has trays "
+            f"0..{column.n_trays - 1})"
+        )
     trajectory = library.load(name, column=column, directory=directory)
     playback = TransitionPlayback(robot, column, trajectory, tray_index)
     backend = MujocoBackend(column, robot)

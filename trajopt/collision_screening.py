@@ -3,14 +3,14 @@
 The fine cover has 87 balls and five solids, checked at every knot and at
 ``collision_checks`` points inside every interval: some 27 000 inequalities, most of them
 between a ball and a solid a metre apart, which only slow the NLP's construction and
-every IPOPT iteration. Screening keeps, at each check, the clearances whose gap
+every IPOPT iteration. Screening keeps the (ball, solid) pairs whose gap
 
 .. math::
 
     g = d - (r + m) \\quad (d: \\text{ball centre to solid})
 
-is below ``distance`` at a reference motion (the warm start), and the NLP is solved with
-those only. Afterwards every clearance is evaluated at the solution: if one is violated,
+falls below ``distance`` somewhere along a reference motion (the warm start), and the
+NLP is solved with those only, at every check. Afterwards every clearance is evaluated at the solution: if one is violated,
 the motion is screened again around the solution and re-solved (:mod:`trajopt.pipeline`).
 """
 
@@ -81,13 +81,16 @@ def screen(
     distance: float,
 ) -> dict[Check, set[int]]:
     """Per check point of motion ``q`` (K+1, nq), the column-major entries of the
-    clearance matrix whose gap is below ``distance`` [m]."""
-    kept: dict[Check, set[int]] = {}
-    for check in check_points(len(q), checks, static=False):
+    clearance matrix whose gap is below ``distance`` [m] somewhere along the motion: a
+    (ball, solid) pair that comes near once is checked everywhere (screened per check,
+    the solution moved balls by 36 cm into solids they had been far from)."""
+    points = check_points(len(q), checks, static=False)
+    nearest = np.full(len(COVERS[cover]) * len(PLATE_SOLIDS), np.inf)
+    for check in points:
         g = gaps(knots, cover, configuration_at(q, check, checks), geometry, margin, wall)
-        rows, cols = np.nonzero(g < distance)
-        kept[check] = {int(c * g.shape[0] + r) for r, c in zip(rows, cols, strict=True)}
-    return kept
+        np.minimum(nearest, g.ravel(order="F"), out=nearest)
+    near = {int(e) for e in np.nonzero(nearest < distance)[0]}
+    return {check: near for check in points}
 
 
 def worst_violation(

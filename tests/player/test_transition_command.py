@@ -1,0 +1,35 @@
+"""``python -m player transition NAME``: plays a library transition in MuJoCo, logs it."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+import library
+from player.__main__ import main
+from player.logging import read_log
+
+
+def test_unknown_trajectory_is_refused_by_name(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["transition", "sideways"]) == 2
+    assert "no trajectory named 'sideways'" in capsys.readouterr().out
+
+
+def test_a_tray_without_a_tray_below_is_refused(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["transition", "down", "--tray", "2"]) == 2
+    assert "needs a tray below it" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+def test_up_is_played_and_logged(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    log = tmp_path / "up.mcap"
+    assert main(["transition", "up", "--log", str(log)]) == 0
+    assert "trunk touched a plate: no" in capsys.readouterr().out
+    records = read_log(log)
+    states = records["/state"]
+    duration = library.load("up").t[-1] - library.load("up").t[0]
+    assert states[-1]["t"] - states[0]["t"] >= duration  # the trajectory and the settling
+    assert len(states) >= 0.99 * 100.0 * duration  # at the logger's 100 Hz
+    events = [e.get("text") for e in records["/event"]]
+    assert events[0] == "transition start" and events[-1] == "transition end"
