@@ -51,7 +51,6 @@ import casadi as cs
 import numpy as np
 
 from models import RobotModel
-from trajopt.collision_screening import Check, check_points, interpolate
 from trajopt.collision_spheres import (
     COLLISION_SPHERES,
     COVERS,
@@ -66,6 +65,26 @@ from trajopt.scene import PLATE_SOLIDS, SOLID_OF_SURFACE, ManwayScene
 from trajopt.schedule import Phase
 
 GRAVITY = 9.81  # [m/s^2]
+Check = tuple[int, int]  # (knot j, k): k = 0 the knot j itself, k >= 1 inside (j, j + 1)
+
+
+def check_points(n_knots: int, checks: int, static: bool) -> list[Check]:
+    """Every place the NLP checks collisions: the knots and, unless ``static``, ``checks``
+    points inside each interval."""
+    points: list[Check] = []
+    for j in range(n_knots):
+        points.append((j, 0))
+        if not static and j + 1 < n_knots:
+            points += [(j, k) for k in range(1, checks + 1)]
+    return points
+
+
+def interpolate(q0: cs.MX, q1: cs.MX, fraction: float) -> cs.MX:
+    """Configuration ``fraction`` of the way between two knots as the library sampler
+    interpolates it (positions and joints linear, the quaternion normalised linear)."""
+    mean = (1 - fraction) * q0 + fraction * q1
+    quat = mean[3:7] / cs.sqrt(cs.sumsqr(mean[3:7]))
+    return cs.vertcat(mean[0:3], quat, mean[7:])
 
 
 @dataclass
@@ -126,7 +145,6 @@ def build_transition_problem(
     end_mode: str = "level",
     static: bool = False,
     start_mode: str = "fixed",
-    screened: dict[Check, set[int]] | None = None,
 ) -> TransitionProblem:
     """Build the NLP of ``phases`` (see the module docstring).
 
@@ -144,8 +162,6 @@ def build_transition_problem(
         start_mode: ``"fixed"`` (q at the first knot equals the ``q_start`` parameter) or
             ``"ready"`` (only the arm joints, the lateral position and the level, straight
             heading of ``q_start`` are imposed: base x, height and the legs are optimised).
-        screened: per check point, the clearance entries to impose
-            (:func:`trajopt.collision_screening.screen`); default: all of them.
     """
     cfg = config or CollocationConfig()
     opti = cs.Opti()
@@ -295,10 +311,6 @@ def build_transition_problem(
     wall = 0.0 if static else cfg.far_wall_height
     collision = knots.collisions[cfg.cover]
     for (j, k), entries in required_entries(phases, cfg, static).items():
-        if screened is not None:
-            entries = [e for e in entries if e in screened[(j, k)]]
-        if not entries:
-            continue
         q_check = (
             Q[:, j] if k == 0 else interpolate(Q[:, j], Q[:, j + 1], k / (cfg.collision_checks + 1))
         )
@@ -355,7 +367,7 @@ def _continues(phases: tuple[Phase, ...], p: int, contact: str) -> bool:
 def required_entries(
     phases: tuple[Phase, ...], config: CollocationConfig, static: bool = False
 ) -> dict[Check, list[int]]:
-    """Per check point (:func:`trajopt.collision_screening.check_points`), the entries of
+    """Per check point (:func:`check_points`), the entries of
     the column-major clearance matrix the NLP must keep >= 0 (a check inside an interval
     exempts only the contacts touching at both its ends)."""
     touching = _knot_contacts(phases)

@@ -16,8 +16,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from models import RobotModel
-from trajopt.collision_screening import screen, worst_violation
-from trajopt.collocation import build_transition_problem, required_entries
+from trajopt.collocation import build_transition_problem
 from trajopt.collocation_config import CollocationConfig
 from trajopt.guess import constant_guess, resample
 from trajopt.knot_functions import KnotFunctions
@@ -36,15 +35,10 @@ class PipelineConfig:
         resolution: [-] factor on each phase's ``n_intervals`` (1 = full, 0.5 = coarse).
         collocation: constraint margins and cost weights.
         solver: IPOPT options.
-        screen_distance: [m] the fine-cover NLP carries only the clearances whose gap is
-            below this at its warm start (:mod:`trajopt.collision_screening`); None: all.
-        screen_rounds: [-] at most this many solves when a screened-out clearance turns
-            out violated at the solution (each screens again around the last solution).
     """
 
     resolution: float = 1.0
-    screen_distance: float | None = 0.10
-    screen_rounds: int = 3
+
     collocation: CollocationConfig = field(default_factory=CollocationConfig)
     solver: SolverConfig = field(default_factory=SolverConfig)
 
@@ -66,9 +60,6 @@ def time_reversed(guess: TransitionGuess) -> TransitionGuess:
     )
 
 
-SCREEN_TOLERANCE = 1e-4  # [m] a screened-out clearance violated by more triggers a re-solve
-
-
 def solve_collocation(
     robot: RobotModel,
     knots: KnotFunctions,
@@ -82,55 +73,12 @@ def solve_collocation(
     label: str,
     config: PipelineConfig,
 ) -> TransitionSolution:
-    """The collocation NLP of ``phases`` from ``guess``, screened when ``stage`` is the
-    fine cover; the report sums the iterations and solve times of every round."""
-    distance = config.screen_distance if stage.cover == "fine" else None
-    geometry = scene.as_vector()
-    required = required_entries(phases, stage)
-    seed, iterations, seconds = guess, 0, 0.0
-    for _ in range(max(1, config.screen_rounds)):
-        screened = None
-        if distance is not None:
-            screened = screen(
-                knots,
-                stage.cover,
-                seed.q,
-                geometry,
-                stage.collision_margin,
-                stage.far_wall_height,
-                stage.collision_checks,
-                distance,
-            )
-        problem = build_transition_problem(
-            robot, knots, phases, scene, stage, end_mode, start_mode="fixed", screened=screened
-        )
-        solution = solve_problem(
-            problem, knots, seed, q_start, q_end, label=label, config=config.solver
-        )
-        iterations += solution.report.iterations
-        seconds += solution.report.solve_time
-        if screened is None:
-            break
-        worst = worst_violation(
-            knots,
-            stage.cover,
-            solution.q,
-            geometry,
-            stage.collision_margin,
-            stage.far_wall_height,
-            stage.collision_checks,
-            required,
-        )
-        if worst <= SCREEN_TOLERANCE:
-            break
-        print(
-            f"  [{label}] a screened-out clearance is violated by {1e3 * worst:.1f} mm: "
-            "screening again around this solution",
-            flush=True,
-        )
-        seed = solution.knots
-    report = replace(solution.report, iterations=iterations, solve_time=seconds)
-    return replace(solution, report=report)
+    """The collocation NLP of ``phases`` with the margins and cover of ``stage``, from
+    ``guess``."""
+    problem = build_transition_problem(
+        robot, knots, phases, scene, stage, end_mode, start_mode="fixed"
+    )
+    return solve_problem(problem, knots, guess, q_start, q_end, label=label, config=config.solver)
 
 
 def solve_keyframes(

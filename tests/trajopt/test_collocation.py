@@ -26,16 +26,6 @@ RNG = np.random.default_rng(3)
 N_STATES = 10
 
 
-@pytest.fixture(scope="module")
-def robot() -> RobotModel:
-    return RobotModel()
-
-
-@pytest.fixture(scope="module")
-def knots(robot: RobotModel) -> KnotFunctions:
-    return KnotFunctions(robot)
-
-
 def random_state(robot: RobotModel) -> tuple[np.ndarray, np.ndarray]:
     q = pin.randomConfiguration(robot.model, -np.ones(robot.nq), np.ones(robot.nq))
     q[robot.joint_q_index("arm_wheel_joint")] = RNG.uniform(-3, 3)
