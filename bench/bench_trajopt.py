@@ -30,7 +30,7 @@ def run() -> dict[str, dict]:
         figures[f"trajopt_{row.name}_solve_time"] = {
             "value": row.solve_time,
             "unit": "s",
-            "note": f"keyframes + collocation, IPOPT status {row.status} (target < 60 s)",
+            "note": f"keyframes + rough + fine collocation, IPOPT {row.status} (target < 60 s)",
         }
         figures[f"trajopt_{row.name}_iterations"] = {
             "value": row.iterations,
