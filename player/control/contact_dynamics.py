@@ -4,7 +4,8 @@ For the state (q, v) it fills
 
 .. math::
 
-    M(q) \\in \\mathbb{R}^{n_v \\times n_v}, \\quad h(q, v) = C(q, v) v + g(q), \\quad
+    M(q) \\in \\mathbb{R}^{n_v \\times n_v}, \\quad M^{-1}(q), \\quad
+    h(q, v) = C(q, v) v + g(q), \\quad
     J_c(q) = \\begin{bmatrix} J_1 \\\\ \\vdots \\\\ J_4 \\end{bmatrix}, \\quad
     \\dot J_c v = \\begin{bmatrix} \\ddot p_1 |_{\\ddot q = 0} \\\\ \\vdots \\end{bmatrix}
 
@@ -31,6 +32,8 @@ class ContactDynamics:
 
     Attributes:
         M: (nv, nv) joint-space inertia [kg, kg m, kg m^2].
+        Minv: (nv, nv) its inverse, from pinocchio's articulated-body pass (cheaper than a
+            dense factorisation of M at this size).
         h: (nv,) Coriolis, centrifugal and gravity terms [N, N m].
         J: (12, nv) stacked foot Jacobians, rows 3 i .. 3 i + 2 for foot i [m / rad or -].
         Jdot_v: (12,) stacked :math:`\\dot J_i v` [m/s^2].
@@ -43,6 +46,7 @@ class ContactDynamics:
         self.foot_ids = tuple(robot.frame_id(f) for f in robot.foot_frames)
         nv, nf = robot.nv, len(self.foot_ids)
         self.M = np.zeros((nv, nv))
+        self.Minv = np.zeros((nv, nv))
         self.h = np.zeros(nv)
         self.J = np.zeros((3 * nf, nv))
         self.Jdot_v = np.zeros(3 * nf)
@@ -51,6 +55,7 @@ class ContactDynamics:
     def update(self, q: np.ndarray, v: np.ndarray) -> None:
         """Recompute every term at configuration q (nq,) and velocity v (nv,)."""
         model, data = self.model, self.data
+        self.Minv[:] = pin.computeMinverse(model, data, q)  # first: it reuses data's buffers
         pin.forwardKinematics(model, data, q, v, self._zero_acceleration)
         self.M[:] = pin.crba(model, data, q)
         self.h[:] = pin.nonLinearEffects(model, data, q, v)

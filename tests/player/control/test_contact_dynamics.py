@@ -56,3 +56,12 @@ def test_dynamics_terms_match_rnea(robot):
     np.testing.assert_allclose(
         terms.M @ a + terms.h, pin.rnea(robot.model, data, q, v, a), atol=1e-9
     )
+
+
+def test_inverse_inertia_is_the_symmetric_inverse_of_m(robot):
+    """pinocchio's articulated-body M^-1, both triangles filled (the QP uses all of it)."""
+    terms = ContactDynamics(robot)
+    q, v = random_standing_state(robot, np.random.default_rng(4), speed=1.0)
+    terms.update(q, v)
+    np.testing.assert_allclose(terms.Minv, terms.Minv.T, atol=1e-12)
+    np.testing.assert_allclose(terms.Minv @ terms.M, np.eye(robot.nv), atol=1e-9)
