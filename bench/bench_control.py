@@ -4,7 +4,7 @@ The robot, on the top tray in MuJoCo, shifts its body over a support triangle, l
 and puts it back (4- and 3-foot stances), while every tick is timed. In the same run, a
 second pass of the same (deterministic) motion re-solves the QP of sampled ticks by cvxpy
 (parameterised, DPP, Clarabel) and of every other tick by proxsuite in the paper's original
-variables (qdd, tau, F), to compare with the eliminated form; the ratios use that pass's
+variables (qdd, tau, F), to compare with the form in the torques; the ratios use that pass's
 own controller timings. The passes are separate because the comparison solves, run
 between two ticks, evict the controller's data from the caches and inflate its timings
 (by ~20-40 % at the median on the 2-core machine).
@@ -69,33 +69,36 @@ def _references(state, feet0: np.ndarray, dt: float):
 
 
 class _CvxpyQP:
-    """The same eliminated QP as a parameterised cvxpy problem (cost via a Cholesky factor)."""
+    """The same QP in the torques as a parameterised cvxpy problem (cost via a Cholesky factor)."""
 
-    def __init__(self, n: int, n_eq: int, n_in: int) -> None:
+    def __init__(self, n: int, n_in: int) -> None:
         self.x = cp.Variable(n)
         self.L, self.g = cp.Parameter((n, n)), cp.Parameter(n)
-        self.A, self.b = cp.Parameter((n_eq, n)), cp.Parameter(n_eq)
         self.C, self.lower, self.upper = (
             cp.Parameter((n_in, n)),
             cp.Parameter(n_in),
             cp.Parameter(n_in),
         )
+        self.tau_max = cp.Parameter(n)
         cost = 0.5 * cp.sum_squares(self.L @ self.x) + self.g @ self.x
         self.problem = cp.Problem(
             cp.Minimize(cost),
             [
-                self.A @ self.x == self.b,
+                cp.abs(self.x) <= self.tau_max,
                 self.C @ self.x <= self.upper,
                 self.C @ self.x >= self.lower,
             ],
         )
 
     def solve(self, p) -> np.ndarray:
-        self.L.value = np.linalg.cholesky(p.H).T
-        self.g.value, self.A.value, self.b.value, self.C.value = p.g, p.A, p.b, p.C
-        self.lower.value, self.upper.value = np.maximum(p.lower, -1e6), p.upper
+        scale = 1.0 / float(np.max(np.diag(p.H)))  # Clarabel fails on H's ~1e8 scale
+        self.L.value = np.linalg.cholesky(scale * p.H).T
+        self.g.value = scale * p.g
+        self.C.value, self.tau_max.value = p.C, p.tau_max
+        self.lower.value = np.maximum(p.lower, -1e6)
+        self.upper.value = np.minimum(p.upper, 1e6)
         self.problem.solve(solver=cp.CLARABEL)
-        return self.x.value
+        return p.X @ self.x.value + p.x0
 
 
 class _FullFormQP:
@@ -115,8 +118,9 @@ class _FullFormQP:
         self.solvers: dict[int, proxsuite.proxqp.dense.QP] = {}
 
     def build(self, terms: ContactDynamics, controller: WholeBodyController) -> None:
-        nv, na, p, cfg = self.nv, self.n_act, controller.qp.problem, controller.qp.config
-        weights = controller.qp.weights  # same weights as the eliminated form
+        nv, na, qp, cfg = self.nv, self.n_act, controller.qp, controller.qp.config
+        weights = qp.weights * cfg.weight_torque  # same weights as the controller's form
+        stance = np.repeat(qp.problem.stance, 3)
         self.H[:] = 0.0
         self.H[np.arange(nv), np.arange(nv)] = 2 * weights[:nv]
         self.H[np.arange(nv, nv + na), np.arange(nv, nv + na)] = 2 * cfg.weight_torque
@@ -125,14 +129,15 @@ class _FullFormQP:
         self.g[:nv] = -2 * weights[:nv] * controller.qdd_desired
         self.A[:nv, :nv], self.A[:nv, nv : nv + na] = terms.M, -self.S.T
         self.A[:nv, nv + na :], self.b[:nv] = -terms.J.T, -terms.h
-        n_u = controller.qp.unactuated.size
-        self.A[nv:, :nv], self.A[nv:, nv + na :] = p.A[n_u:, :nv], p.A[n_u:, nv:]
-        self.b[nv:] = p.b[n_u:]
-        self.C[:na] = 0.0
+        self.A[nv:] = 0.0
+        self.A[nv:, :nv] = np.where(stance[:, None], terms.J, 0.0)
+        self.A[nv + np.flatnonzero(~stance), nv + na + np.flatnonzero(~stance)] = 1.0
+        self.b[nv:] = np.where(stance, -terms.Jdot_v, 0.0)
+        self.C[:] = 0.0
         self.C[np.arange(na), nv + np.arange(na)] = 1.0
         self.lower[:na], self.upper[:na] = -controller.tau_max, controller.tau_max
-        self.C[na:, nv + na :] = p.C[na:, nv:]
-        self.lower[na:], self.upper[na:] = p.lower[na:], p.upper[na:]
+        self.C[na:, nv + na :] = qp.pyramid
+        self.lower[na:], self.upper[na:] = qp.pyramid_lower, qp.pyramid_upper
 
     def solve(self, stance: np.ndarray) -> None:
         key = int(stance @ (1 << np.arange(4)))
@@ -148,6 +153,7 @@ class _FullFormQP:
         else:
             qp.update(*args)
         qp.solve()
+        self.x = qp.results.x
 
 
 def _figure(value: float, unit: str, note: str) -> dict:
@@ -170,25 +176,26 @@ def run() -> dict[str, dict]:
     terms.update(state.q, state.v)
     references = list(_references(state, terms.position_feet_in_world.copy(), backend.dt))
     # Pass 1: the controller and the MuJoCo step alone, timed.
-    ticks, cpu, parts, steps = [], [], [], []
+    ticks, cpu, parts, steps, iterations = [], [], [], [], []
     for reference in references:
         start, start_cpu = time.perf_counter(), time.thread_time()
         tau = controller.compute(state, reference)
         ticks.append(time.perf_counter() - start)
         cpu.append(time.thread_time() - start_cpu)
         parts.append(controller.timings.copy())
+        iterations.append(controller.solution.iterations)
         start = time.perf_counter()
         state = backend.step(tau)
         steps.append(time.perf_counter() - start)
-    retries = controller.qp.retries
+    active_ticks = sum(1 for k in range(len(references)) if iterations[k] > 0)
     # Pass 2: the same motion again, with the comparison solves between the ticks.
     state, controller = _start(robot, backend, column.friction)
     full = _FullFormQP(controller)
     qp = controller.qp
-    reference_cvxpy = _CvxpyQP(qp.n, qp.n_eq, qp.n_in)
+    reference_cvxpy = _CvxpyQP(qp.n, qp.n_in)
     sample_every = len(references) // SAMPLES_CVXPY
     full_solve, cvxpy_solve, compared_solve = [], [], []
-    force_error = 0.0
+    force_error = full_force_error = 0.0
     for k, reference in enumerate(references):
         tau = controller.compute(state, reference)
         compared_solve.append(controller.timings[PARTS.index("solve")])
@@ -202,6 +209,10 @@ def run() -> dict[str, dict]:
             start = time.perf_counter()
             full.solve(reference.stance)
             full_solve.append(time.perf_counter() - start)
+            force_full = full.x[full.nv + full.n_act :]
+            full_force_error = max(
+                full_force_error, float(np.abs(force_full - qp.x[qp.nv :]).max())
+            )
         state = backend.step(tau)
     ticks_us = np.array(ticks) * 1e6
     parts_us = np.array(parts) * 1e6
@@ -232,7 +243,7 @@ def run() -> dict[str, dict]:
         "ik": "leg IK: q^d, v^d, a^d",
         "terms": "pinocchio M, h, J, Jdot v",
         "build": "QP matrices update",
-        "solve": "proxsuite dense, warm-started",
+        "solve": "closed form, dual active set when a bound is active",
         "impedance": "Euler integration and impedance law",
     }
     for i, name in enumerate(PARTS):
@@ -255,16 +266,19 @@ def run() -> dict[str, dict]:
             "control_qp_cvxpy_ratio": _figure(
                 np.median(cvxpy_us) / np.median(solve_us),
                 "x",
-                "cvxpy median / proxsuite median, same pass",
+                "cvxpy median / controller's solve median, same pass",
             ),
             "control_qp_cvxpy_force_difference": _figure(
                 force_error, "N", "largest foot-force difference vs cvxpy"
             ),
-            "control_qp_proxsuite_median_comparison_pass": _figure(
+            "control_qp_solve_median_comparison_pass": _figure(
                 np.median(solve_us), "us", "controller's QP solve in the comparison pass"
             ),
-            "control_qp_retries": _figure(
-                retries + qp.retries, "count", "cold restarts of the QP solver, both passes"
+            "control_qp_full_form_force_difference": _figure(
+                full_force_error, "N", "largest foot-force difference vs the full form"
+            ),
+            "control_qp_active_set_ticks": _figure(
+                active_ticks, "count", f"ticks with an active bound, of {len(references)}"
             ),
         }
     )

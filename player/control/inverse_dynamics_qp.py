@@ -1,4 +1,4 @@
-"""``InverseDynamicsQP``: the paper's whole-body inverse-dynamics QP (QP_FBC), torques eliminated.
+"""``InverseDynamicsQP``: the paper's whole-body inverse-dynamics QP (QP_FBC), in the torques.
 
 The paper's problem, in :math:`(\\ddot q, \\tau, F)` with F the ground forces on the feet
 (world axes) and :math:`S` the selection of the actuated joints:
@@ -11,46 +11,59 @@ The paper's problem, in :math:`(\\ddot q, \\tau, F)` with F the ground forces on
     J_i \\ddot q + \\dot J_i v = 0 \\ (i \\text{ in stance}), \\quad
     F \\in \\mathcal{FC}, \\quad |\\tau| \\le \\tau_{max}.
 
-The actuated rows of the dynamics give the torques, :math:`\\tau = T x + t_0` with
-:math:`x = (\\ddot q, F)`, :math:`T = [M_a, -J_{c,a}^\\top]` and :math:`t_0 = h_a`, so the QP
-solved here is in x alone (nv + 12 variables) with, as equalities, the unactuated rows u
-(floating base and passive wheel) :math:`M_u \\ddot q - J_{c,u}^\\top F = -h_u` and, per foot,
-the contact rows (stance) or :math:`F_i = 0` (swing) -- the structure never changes, so the
-solver stays warm across stance changes. Inequalities: :math:`-\\tau_{max} - t_0 \\le T x \\le
-\\tau_{max} - t_0`; the friction pyramid :math:`|F_{x}|, |F_{y}| \\le \\mu' F_z` with
-:math:`\\mu' = \\mu / \\sqrt 2` (inscribed in the cone) or :math:`\\mu`; and
-:math:`f_{z,min} \\le F_z \\le f_{z,max}` for a stance foot. Half the paper's cost is,
-up to a constant, :math:`\\tfrac12 x^\\top H x + g^\\top x` with
-:math:`H = \\mathrm{diag}(W_{\\ddot q}, W_c) + T^\\top W_\\tau T` and
-:math:`g = -W_{\\ddot q} \\ddot q^d \\oplus 0 + T^\\top W_\\tau t_0`.
+The equalities fix :math:`x = (\\ddot q, F)` for given torques (the constrained dynamics),
+so the torques are the coordinates of their null space, the same ones every tick:
+:math:`x = X \\tau + x_0`. With :math:`J` the stance rows of :math:`J_c` (swing rows zero,
+:math:`F_i = 0` for a swing foot), :math:`\\Lambda^{-1} = J M^{-1} J^\\top` and
+:math:`Y = J M^{-1}`,
 
-Solved by proxsuite's dense ProxQP, warm-started from the previous tick, with one solver per
-stance set: its preconditioner, computed at the set's first use, is kept (recomputing it
-costs ~190 us), and a preconditioner computed for another stance set made warm-started
-solves report false primal infeasibility. Measured in ``bench/bench_control.py`` (same run,
-2 loaded cores): this 35-variable form solves in ~100 us at the median against ~140 us for
-the paper's 51-variable form in (qdd, tau, F), hence the elimination.
+.. math::
+
+    F = -\\Lambda (Y S^\\top \\tau + \\dot J v - Y h), \\quad
+    \\ddot q = M^{-1} (S^\\top \\tau - h) + Y^\\top F,
+
+from pinocchio's :math:`M^{-1}` and a Cholesky factorisation of :math:`\\Lambda^{-1}`. The
+QP solved is in :math:`\\tau` alone (n_act variables, no equalities), its cost divided by
+:math:`W_\\tau`:
+
+.. math::
+
+    \\min_\\tau \\ \\tfrac12 \\tau^\\top H \\tau + g^\\top \\tau \\quad \\text{s.t.} \\quad
+    -\\tau_{max} \\le \\tau \\le \\tau_{max}, \\quad l \\le C \\tau \\le u,
+
+with :math:`W = \\mathrm{diag}(W_{\\ddot q}, W_c)`, :math:`H = I + X^\\top W X / W_\\tau`,
+:math:`g = X^\\top W (x_0 - x^d) / W_\\tau` (:math:`x^d = (\\ddot q^d, 0)`), and
+:math:`l \\le C \\tau \\le u` the friction pyramid :math:`|F_{x}|, |F_{y}| \\le \\mu' F_z`
+(:math:`\\mu' = \\mu / \\sqrt 2`, inscribed in the cone, or :math:`\\mu`) and
+:math:`f_{z,min} \\le F_z \\le f_{z,max}` of the stance feet, rows :math:`P x_F` of the
+forces written in :math:`\\tau` (:math:`C = P X_F`, bounds shifted by :math:`P x_{0,F}`).
+
+Solved exactly: the unconstrained minimiser :math:`-H^{-1} g` is the optimum when it meets
+every bound (most ticks); otherwise Goldfarb and Idnani's dual active-set method
+(:class:`DualActiveSet`) adds the violated bounds from there, a step per active bound
+(1.2 % of the ticks while walking, at most 3 bounds). Both are exact up to rounding (~1e-8
+relative to a tight reference solve, against ~4e-6 for proxsuite at eps_abs = 1e-7) and
+keep no state between ticks, so a stance change costs nothing extra. Measured with
+``python -m bench`` (load ~3 on the 2 cores): build and solve ~54 us at the median, p99
+~190-230 us, against ~130-160 us and ~360-400 us in the same period for the previous
+35-variable form in :math:`(\\ddot q, F)` solved by proxsuite warm-started.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
-import proxsuite
+from scipy.linalg import lapack
 
 from models.robot_model import RobotModel
 from player.control.contact_dynamics import ContactDynamics
+from player.control.dual_active_set import ActiveSetStatus, DualActiveSet, DualActiveSetConfig
 from player.control.exceptions import InfeasibleQPError
 
 N_FEET = 4
-_INFINITY = 1e20  # [-] bound that proxsuite treats as absent
-_WARM = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
-_COLD = proxsuite.proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
-_SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
-_BITS = 1 << np.arange(N_FEET)  # stance set -> solver key
-_ALL_FEET = (1 << N_FEET) - 1  # key of the four-foot stance
+_INFINITY = 1e20  # [-] bound that the active set treats as absent
 
 
 @dataclass(frozen=True, slots=True)
@@ -68,29 +81,27 @@ class InverseDynamicsConfig:
     force_normal_min: float = 5.0  # [N] least normal force of a stance foot
     force_normal_max: float = 400.0  # [N] largest normal force of a stance foot
     inscribed_pyramid: bool = True  # pyramid inside the friction cone (mu / sqrt 2)
-    eps_abs: float = 1e-7  # [-] proxsuite absolute tolerance on the residuals
-    max_iter: int = 1000  # proxsuite iterations per solve
+    active_set: DualActiveSetConfig = field(default_factory=DualActiveSetConfig)
 
 
 @dataclass(slots=True)
 class InverseDynamicsProblem:
-    """QP data: :math:`\\min \\tfrac12 x^\\top H x + g^\\top x` s.t. :math:`A x = b` and
-    :math:`lower \\le C x \\le upper`.
+    """QP data: :math:`\\min \\tfrac12 \\tau^\\top H \\tau + g^\\top \\tau` s.t.
+    :math:`|\\tau| \\le \\tau_{max}` and :math:`lower \\le C \\tau \\le upper`.
 
-    Also holds the torque map ``T`` (the first rows of ``C``), ``t0`` (tau = T x + t0
-    [N m or N]) and the stance set.
-    Arrays are the controller's buffers, overwritten every tick; ``copy`` them to keep.
+    Also holds the map ``x = X tau + x0`` to :math:`x = (\\ddot q, F)` [m/s^2, rad/s^2, N]
+    and the stance set. Arrays are the controller's buffers, overwritten every tick;
+    ``copy`` them to keep.
     """
 
     H: np.ndarray
     g: np.ndarray
-    A: np.ndarray
-    b: np.ndarray
     C: np.ndarray
     lower: np.ndarray
     upper: np.ndarray
-    T: np.ndarray
-    t0: np.ndarray
+    tau_max: np.ndarray
+    X: np.ndarray
+    x0: np.ndarray
     stance: np.ndarray
 
     def copy(self) -> InverseDynamicsProblem:
@@ -107,7 +118,7 @@ class InverseDynamicsSolution:
             [m/s^2, rad/s^2].
         tau: (n_act,) motor torques [N m or N], ``actuated_joint_names`` order.
         force_feet_in_world: (4, 3) [N] force of the ground on each foot, world axes.
-        iterations: solver iterations of this solve.
+        iterations: active-set steps of this solve (0: no bound active).
     """
 
     qdd: np.ndarray
@@ -123,6 +134,12 @@ class InverseDynamicsQP:
         robot: the robot model.
         friction: [-] Coulomb coefficient mu of feet on the plate (``ColumnGeometry.friction``).
         config: weights and bounds.
+
+    Attributes:
+        pyramid: (20, 12) rows P of the friction pyramid (4 a foot) and normal forces (1 a
+            foot) over the stacked foot forces [N -> N].
+        pyramid_lower: (20,) [N] lower bounds of ``pyramid @ F`` for the stance set.
+        pyramid_upper: (20,) [N] upper bounds.
     """
 
     def __init__(
@@ -135,36 +152,32 @@ class InverseDynamicsQP:
             raise ValueError(f"friction must be positive, got {friction}")
         self.robot, self.friction, self.config = robot, friction, config
         nv, n_act = robot.nv, len(robot.actuated_joint_names)
-        self.nv, self.n_act = nv, n_act
-        self.n = n = nv + 3 * N_FEET
-        actuated = np.asarray(robot.actuated_v_indices)
-        self.unactuated = np.setdiff1d(np.arange(nv), actuated)
-        contiguous = bool(np.all(np.diff(actuated) == 1))
-        self.actuated = slice(actuated[0], actuated[-1] + 1) if contiguous else actuated
-        n_u = self.unactuated.size
-        # Unactuated rows of M as (destination, source) slice pairs: a slice copy is several
-        # times cheaper than a fancy-indexed take at this size.
-        self._unactuated_blocks = tuple(
-            (slice(start, start + size), slice(index, index + size))
-            for start, index, size in _runs(self.unactuated)
-        )
-        self.n_eq = n_u + 3 * N_FEET
-        self.n_in = n_act + 5 * N_FEET
+        nf = 3 * N_FEET
+        self.nv, self.n_act, self.n = nv, n_act, n_act
+        self.n_in = 5 * N_FEET
+        n_x = nv + nf
         self.tau_max = robot.tau_max
-        C = np.zeros((self.n_in, n))
-        self.problem = InverseDynamicsProblem(
-            H=np.zeros((n, n)),
-            g=np.zeros(n),
-            A=np.zeros((self.n_eq, n)),
-            b=np.zeros(self.n_eq),
-            C=C,
-            lower=np.zeros(self.n_in),
-            upper=np.zeros(self.n_in),
-            T=C[:n_act],
-            t0=np.zeros(n_act),
-            stance=np.ones(N_FEET, dtype=bool),
-        )
-        self.weights = np.zeros(n)  # diag(W_qdd, W_c) over x = (qdd, F)
+        # [S^T, -h, J^T] -> M^-1 [S^T, -h, J^T]; the S^T columns never change.
+        self._rhs_mass = np.zeros((nv, n_act + 1 + nf))
+        self._rhs_mass[np.asarray(robot.actuated_v_indices), np.arange(n_act)] = 1.0
+        self._mass_solved = np.zeros((nv, n_act + 1 + nf))
+        self._contact = np.zeros((nf, n_act + 1 + nf))  # J M^-1 [S^T, -h, J^T]
+        self._rhs_force = np.zeros((nf, n_act + 1), order="F")
+        self._J = np.zeros((nf, nv))  # stance rows of the foot Jacobians, swing rows zero
+        self._Jdot_v = np.zeros(nf)
+        self._map = np.zeros((n_x, n_act + 1))  # [X, x0]
+        self._weighted = np.zeros((n_x, n_act + 1))  # W [X, x0 - x^d] / W_tau
+        self._x_desired = np.zeros(n_x)
+        self._cost = np.zeros((n_act, n_act + 1))  # [H, g]
+        self._pyramid_map = np.zeros((self.n_in, n_act + 1))  # P [X_F, x0_F]
+        # All rows D = [I; C] with their bounds, for the feasibility check and the active set.
+        self._rows = np.zeros((n_act + self.n_in, n_act))
+        self._rows[:n_act] = np.eye(n_act)
+        self._lower_all = np.zeros(n_act + self.n_in)
+        self._upper_all = np.zeros(n_act + self.n_in)
+        self._lower_all[:n_act], self._upper_all[:n_act] = -self.tau_max, self.tau_max
+        self._row_values = np.zeros(n_act + self.n_in)
+        self.weights = np.zeros(n_x)  # diag(W_qdd, W_c) over x = (qdd, F), over W_tau
         self.weights[:6] = config.weight_acceleration_base
         self.weights[6:nv] = config.weight_acceleration_joint
         wheel = [
@@ -174,52 +187,63 @@ class InverseDynamicsQP:
         ]
         self.weights[wheel] = config.weight_acceleration_wheel
         self.weights[nv:] = config.weight_force
-        self._H_diagonal = self.problem.H.reshape(-1)[:: n + 1]  # a view of diag(H)
-        self._TtW = np.zeros((n, n_act))
-        self._scratch_n = np.zeros(n)
-        self._fill_constant_rows()
+        self.weights /= config.weight_torque
+        self._weights_column = self.weights[:, None]
+        self.problem = InverseDynamicsProblem(
+            H=self._cost[:, :n_act],
+            g=self._cost[:, n_act],
+            C=self._rows[n_act:],
+            lower=self._lower_all[n_act:],
+            upper=self._upper_all[n_act:],
+            tau_max=self.tau_max,
+            X=self._map[:, :n_act],
+            x0=self._map[:, n_act],
+            stance=np.ones(N_FEET, dtype=bool),
+        )
+        self._H_diagonal = self._cost.reshape(-1)[:: n_act + 2]  # a view of diag(H)
+        self.pyramid = np.zeros((self.n_in, nf))  # P: friction and normal-force rows
+        self.pyramid_lower = np.zeros(self.n_in)
+        self.pyramid_upper = np.zeros(self.n_in)
+        self._fill_pyramid()
         self._stance_flags: list[bool] = []  # p.stance as a list, for a cheap comparison
-        self._key = 0  # solver key of the stance set
+        self._all_stance = True
+        self._swing_rows = np.zeros(0, dtype=int)
         self._set_stance(np.ones(N_FEET, dtype=bool))
-        self._solvers: dict[int, proxsuite.proxqp.dense.QP] = {}
-        self.retries = 0  # cold restarts after a failed warm-started solve
-        self.x = np.zeros(n)
+        self.active_set = DualActiveSet(n_act + self.n_in, n_act, config.active_set)
+        self.x = np.zeros(n_x)
         self.solution = InverseDynamicsSolution(
             qdd=self.x[:nv], tau=np.zeros(n_act), force_feet_in_world=self.x[nv:].reshape(N_FEET, 3)
         )
 
-    def _fill_constant_rows(self) -> None:
-        """Friction-pyramid rows: fixed coefficients, only the bounds change with stance."""
-        C, lower, upper = self.problem.C, self.problem.lower, self.problem.upper
+    def _fill_pyramid(self) -> None:
+        """Friction-pyramid rows P: fixed coefficients, only the bounds change with stance."""
+        P = self.pyramid
         mu = self.friction / math.sqrt(2.0) if self.config.inscribed_pyramid else self.friction
-        row = self.n_act
+        row = 0
         for i in range(N_FEET):
-            column = self.nv + 3 * i
             for axis in (0, 1):
                 for sign in (1.0, -1.0):
-                    C[row, column + axis] = sign
-                    C[row, column + 2] = -mu
-                    lower[row], upper[row] = -_INFINITY, 0.0
+                    P[row, 3 * i + axis] = sign
+                    P[row, 3 * i + 2] = -mu
                     row += 1
         for i in range(N_FEET):
-            C[row + i, self.nv + 3 * i + 2] = 1.0
+            P[row + i, 3 * i + 2] = 1.0
 
     def _set_stance(self, stance: np.ndarray) -> None:
-        """Force columns of the contact rows and normal-force bounds for a new stance set."""
-        p, cfg, n_u, nv = self.problem, self.config, self.unactuated.size, self.nv
+        """Bounds of the pyramid rows for a new stance set (none for a swing foot)."""
+        p, cfg = self.problem, self.config
         p.stance[:] = stance
         self._stance_flags = p.stance.tolist()
-        self._key = int(p.stance @ _BITS)
-        p.A[n_u:, nv:] = 0.0
-        normal_rows = self.n_act + 4 * N_FEET
+        self._all_stance = bool(p.stance.all())
+        self._swing_rows = np.flatnonzero(np.repeat(~p.stance, 3))
+        lower, upper = self.pyramid_lower, self.pyramid_upper
+        normal = 4 * N_FEET
         for i in range(N_FEET):
-            if stance[i]:
-                p.lower[normal_rows + i] = cfg.force_normal_min
-            else:
-                p.A[n_u + 3 * i : n_u + 3 * i + 3, nv + 3 * i : nv + 3 * i + 3] = np.eye(3)
-                p.lower[normal_rows + i] = -cfg.force_normal_max
-            p.upper[normal_rows + i] = cfg.force_normal_max
-        self._swing_rows = n_u + np.flatnonzero(np.repeat(~p.stance, 3))
+            friction = slice(4 * i, 4 * i + 4)
+            lower[friction] = -_INFINITY
+            upper[friction] = 0.0 if stance[i] else _INFINITY
+            lower[normal + i] = cfg.force_normal_min if stance[i] else -_INFINITY
+            upper[normal + i] = cfg.force_normal_max if stance[i] else _INFINITY
 
     def build(
         self, terms: ContactDynamics, qdd_desired: np.ndarray, stance: np.ndarray
@@ -233,101 +257,98 @@ class InverseDynamicsQP:
 
         Returns:
             The problem (the controller's buffers).
-        """
-        p, nv, n_act = self.problem, self.nv, self.n_act
-        n_u = self.unactuated.size
-        M, J, h, A, b = terms.M, terms.J, terms.h, p.A, p.b
-        # Torque map T x + t0 (T is the first rows of C) and its bounds.
-        p.T[:, :nv] = M[self.actuated]
-        np.negative(J[:, self.actuated].T, out=p.T[:, nv:])
-        p.t0[:] = h[self.actuated]
-        np.subtract(-self.tau_max, p.t0, out=p.lower[:n_act])
-        np.subtract(self.tau_max, p.t0, out=p.upper[:n_act])
-        # Unactuated dynamics rows.
-        for rows, source in self._unactuated_blocks:
-            A[rows, :nv] = M[source]
-            np.negative(J[:, source].T, out=A[rows, nv:])
-            np.negative(h[source], out=b[rows])
-        # Contact rows (stance) or zero force (swing); normal-force bounds.
-        A[n_u:, :nv] = J
-        np.negative(terms.Jdot_v, out=b[n_u:])
-        if stance.tolist() != self._stance_flags:
-            self._set_stance(stance)
-        if self._key != _ALL_FEET:
-            A[self._swing_rows, :nv] = 0.0
-            b[self._swing_rows] = 0.0
-        # Cost.
-        np.multiply(p.T.T, self.config.weight_torque, out=self._TtW)
-        np.matmul(self._TtW, p.T, out=p.H)
-        self._H_diagonal += self.weights
-        np.matmul(self._TtW, p.t0, out=p.g)
-        np.multiply(self.weights[:nv], qdd_desired, out=self._scratch_n[:nv])
-        p.g[:nv] -= self._scratch_n[:nv]
-        return p
-
-    def _new_solver(self) -> proxsuite.proxqp.dense.QP:
-        qp = proxsuite.proxqp.dense.QP(self.n, self.n_eq, self.n_in)
-        qp.settings.eps_abs = self.config.eps_abs
-        qp.settings.eps_rel = 0.0
-        qp.settings.max_iter = self.config.max_iter
-        qp.settings.initial_guess = _WARM
-        return qp
-
-    def solve(self) -> InverseDynamicsSolution:
-        """Solve the problem last built, warm-started from the previous solution.
-
-        One solver is kept per stance set (its preconditioner is computed at its first use);
-        a failed warm-started solve is retried once from a cold start with a fresh
-        preconditioner before giving up.
 
         Raises:
-            InfeasibleQPError: the solver did not converge (infeasible problem, iteration
-                limit, or non-finite result); the error carries a copy of the problem.
+            InfeasibleQPError: the contact-space inverse inertia is not positive definite
+                (singular stance Jacobian).
         """
-        p, key = self.problem, self._key
-        qp = self._solvers.get(key)
-        if qp is None:
-            qp = self._solvers[key] = self._new_solver()
-            qp.init(p.H, p.g, p.A, p.b, p.C, p.lower, p.upper)
-        else:
-            qp.update(H=p.H, g=p.g, A=p.A, b=p.b, C=p.C, l=p.lower, u=p.upper)
-        qp.solve()
-        if not self._solved(qp):
-            self.retries += 1
-            qp.settings.initial_guess = _COLD
-            qp.update(
-                H=p.H, g=p.g, A=p.A, b=p.b, C=p.C, l=p.lower, u=p.upper, update_preconditioner=True
+        p, nv, n_act = self.problem, self.nv, self.n_act
+        if stance.tolist() != self._stance_flags:
+            self._set_stance(stance)
+        J, Jdot_v = terms.J, terms.Jdot_v
+        if not self._all_stance:
+            J, Jdot_v = self._J, self._Jdot_v
+            J[:] = terms.J
+            Jdot_v[:] = terms.Jdot_v
+            J[self._swing_rows] = 0.0
+            Jdot_v[self._swing_rows] = 0.0
+        # Constrained dynamics: [X, x0].
+        rhs, mass_solved = self._rhs_mass, self._mass_solved
+        rhs[:, n_act + 1 :] = J.T
+        np.negative(terms.h, out=rhs[:, n_act])
+        np.matmul(terms.Minv, rhs, out=mass_solved)  # M^-1 [S^T, -h, J^T]
+        contact = self._contact
+        np.matmul(J, mass_solved, out=contact)  # [Y S^T, -Y h, Lambda^-1]
+        inverse_inertia = contact[:, n_act + 1 :]
+        if not self._all_stance:
+            inverse_inertia[self._swing_rows, self._swing_rows] = 1.0  # F_i = 0
+        rhs_force = self._rhs_force
+        np.negative(contact[:, : n_act + 1], out=rhs_force)
+        rhs_force[:, n_act] -= Jdot_v
+        _, forces, info = lapack.dposv(inverse_inertia, rhs_force)  # [X_F, x0_F]
+        if info != 0:
+            self._raise_singular("the contact-space inverse inertia")
+        mapping = self._map
+        np.matmul(mass_solved[:, n_act + 1 :], forces, out=mapping[:nv])
+        mapping[:nv] += mass_solved[:, : n_act + 1]
+        mapping[nv:] = forces
+        # Cost, over W_tau.
+        weighted = self._weighted
+        np.multiply(mapping, self._weights_column, out=weighted)
+        self._x_desired[:nv] = qdd_desired
+        self._x_desired *= self.weights
+        weighted[:, n_act] -= self._x_desired
+        np.matmul(p.X.T, weighted, out=self._cost)
+        self._H_diagonal += 1.0
+        # Pyramid rows in tau.
+        pyramid_map = self._pyramid_map
+        np.matmul(self.pyramid, mapping[nv:], out=pyramid_map)
+        p.C[:] = pyramid_map[:, :n_act]
+        np.subtract(self.pyramid_lower, pyramid_map[:, n_act], out=p.lower)
+        np.subtract(self.pyramid_upper, pyramid_map[:, n_act], out=p.upper)
+        return p
+
+    def _raise_singular(self, what: str) -> None:
+        p = self.problem
+        raise InfeasibleQPError(
+            f"inverse-dynamics QP not built: {what} is not positive definite, "
+            f"stance {p.stance.tolist()}",
+            p.copy(),
+            "SINGULAR",
+        )
+
+    def solve(self) -> InverseDynamicsSolution:
+        """Solve the problem last built: the unconstrained minimiser if it meets every bound,
+        else the dual active set from there.
+
+        Raises:
+            InfeasibleQPError: the problem is infeasible, or the active set hit its
+                iteration cap; the error carries a copy of the problem.
+        """
+        p, tau = self.problem, self.solution.tau
+        factor, minimiser, info = lapack.dposv(p.H, p.g)
+        if info != 0:
+            self._raise_singular("H")
+        np.negative(minimiser, out=tau)
+        values = self._row_values
+        np.matmul(self._rows, tau, out=values)
+        iterations = 0
+        if not (np.all(values >= self._lower_all) and np.all(values <= self._upper_all)):
+            status = self.active_set.solve(
+                factor, tau, self._rows, self._lower_all, self._upper_all
             )
-            qp.solve()
-            qp.settings.initial_guess = _WARM
-            if not self._solved(qp):
-                status = qp.results.info.status
-                raise InfeasibleQPError(
-                    f"inverse-dynamics QP not solved: status {status.name}, primal residual "
-                    f"{qp.results.info.pri_res:.3g}, stance {p.stance.tolist()}",
-                    p.copy(),
-                    status.name,
-                )
-        results = qp.results
-        self.x[:] = results.x
-        np.matmul(p.T, self.x, out=self.solution.tau)
-        self.solution.tau += p.t0
-        self.solution.iterations = results.info.iter
+            iterations = self.active_set.iterations
+            if status is not ActiveSetStatus.SOLVED:
+                self._raise_infeasible(status.value)
+        np.matmul(p.X, tau, out=self.x)
+        self.x += p.x0
+        self.solution.iterations = iterations
         return self.solution
 
-    @staticmethod
-    def _solved(qp: proxsuite.proxqp.dense.QP) -> bool:
-        results = qp.results
-        return results.info.status == _SOLVED and math.isfinite(float(results.x.sum()))
-
-
-def _runs(indices: np.ndarray) -> list[tuple[int, int, int]]:
-    """Runs of consecutive indices as (position in ``indices``, first index, length)."""
-    runs: list[tuple[int, int, int]] = []
-    for position, index in enumerate(indices.tolist()):
-        if runs and runs[-1][1] + runs[-1][2] == index:
-            start, first, size = runs[-1]
-            runs[-1] = (start, first, size + 1)
-        else:
-            runs.append((position, index, 1))
-    return runs
+    def _raise_infeasible(self, status: str) -> None:
+        p = self.problem
+        raise InfeasibleQPError(
+            f"inverse-dynamics QP not solved: status {status}, stance {p.stance.tolist()}",
+            p.copy(),
+            status,
+        )
