@@ -40,8 +40,8 @@ forces written in :math:`\\tau` (:math:`C = P X_F`, bounds shifted by :math:`P x
 
 Solved exactly: the unconstrained minimiser :math:`-H^{-1} g` is the optimum when it meets
 every bound (most ticks); otherwise Goldfarb and Idnani's dual active-set method
-(:class:`DualActiveSet`) adds the violated bounds from there, a step per active bound
-(1.2 % of the ticks while walking, at most 3 bounds). Both are exact up to rounding (~1e-8
+(the ``quadprog`` package) solves it with the bounds (1.2 % of the ticks while walking,
+at most 3 bounds active). Both are exact up to rounding (~1e-8
 relative to a tight reference solve, against ~4e-6 for proxsuite at eps_abs = 1e-7) and
 keep no state between ticks, so a stance change costs nothing extra. Measured with
 ``python -m bench`` (load ~3 on the 2 cores): build and solve ~54 us at the median, p99
@@ -52,18 +52,18 @@ keep no state between ticks, so a stance change costs nothing extra. Measured wi
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
+import quadprog
 from scipy.linalg import lapack
 
 from models.robot_model import RobotModel
 from player.control.contact_dynamics import ContactDynamics
-from player.control.dual_active_set import ActiveSetStatus, DualActiveSet, DualActiveSetConfig
 from player.control.exceptions import InfeasibleQPError
 
 N_FEET = 4
-_INFINITY = 1e20  # [-] bound that the active set treats as absent
+_INFINITY = 1e20  # [-] a bound this large is absent
 
 
 @dataclass(frozen=True, slots=True)
@@ -81,7 +81,6 @@ class InverseDynamicsConfig:
     force_normal_min: float = 5.0  # [N] least normal force of a stance foot
     force_normal_max: float = 400.0  # [N] largest normal force of a stance foot
     inscribed_pyramid: bool = True  # pyramid inside the friction cone (mu / sqrt 2)
-    active_set: DualActiveSetConfig = field(default_factory=DualActiveSetConfig)
 
 
 @dataclass(slots=True)
@@ -209,7 +208,6 @@ class InverseDynamicsQP:
         self._all_stance = True
         self._swing_rows = np.zeros(0, dtype=int)
         self._set_stance(np.ones(N_FEET, dtype=bool))
-        self.active_set = DualActiveSet(n_act + self.n_in, n_act, config.active_set)
         self.x = np.zeros(n_x)
         self.solution = InverseDynamicsSolution(
             qdd=self.x[:nv], tau=np.zeros(n_act), force_feet_in_world=self.x[nv:].reshape(N_FEET, 3)
@@ -334,16 +332,27 @@ class InverseDynamicsQP:
         np.matmul(self._rows, tau, out=values)
         iterations = 0
         if not (np.all(values >= self._lower_all) and np.all(values <= self._upper_all)):
-            status = self.active_set.solve(
-                factor, tau, self._rows, self._lower_all, self._upper_all
-            )
-            iterations = self.active_set.iterations
-            if status is not ActiveSetStatus.SOLVED:
-                self._raise_infeasible(status.value)
+            iterations = self._solve_bounded(tau)
         np.matmul(p.X, tau, out=self.x)
         self.x += p.x0
         self.solution.iterations = iterations
         return self.solution
+
+    def _solve_bounded(self, tau: np.ndarray) -> int:
+        """The optimum with bounds active, by quadprog (Goldfarb and Idnani's dual
+        active set), into ``tau``; returns its iterations. Allocates: it runs on the few
+        ticks where the unconstrained minimiser violates a bound."""
+        p = self.problem
+        low = self._lower_all > -_INFINITY / 2
+        up = self._upper_all < _INFINITY / 2
+        C = np.vstack([self._rows[low], -self._rows[up]]).T
+        b = np.concatenate([self._lower_all[low], -self._upper_all[up]])
+        try:
+            x, _, _, iterations, _, _ = quadprog.solve_qp(p.H.copy(), -p.g, C, b, 0)
+        except ValueError as error:  # quadprog: "constraints are inconsistent"
+            self._raise_infeasible(f"PRIMAL_INFEASIBLE ({error})")
+        tau[:] = x
+        return int(iterations[0])
 
     def _raise_infeasible(self, status: str) -> None:
         p = self.problem

@@ -122,3 +122,31 @@ def test_infeasible_problem_raises_with_the_problem(robot):
     assert caught.value.problem.H.shape == (qp.n, qp.n)
     assert caught.value.problem.H is not qp.problem.H
     assert "PRIMAL_INFEASIBLE" in caught.value.status or "MAX_ITER" in caught.value.status
+
+
+def test_bounded_optimum_matches_proxsuite(robot):
+    """Where bounds are active (here each foot must push >= 45 N), the quadprog path gives
+    the optimum of the same QP as proxsuite at a tight tolerance."""
+    import proxsuite
+
+    config = InverseDynamicsConfig(force_normal_min=45.0)
+    qp = InverseDynamicsQP(robot, FRICTION, config)
+    bounded = 0
+    for terms, qdd_desired, stance in random_problems(robot, 20, seed=8):
+        qp.build(terms, qdd_desired, stance)
+        solution = qp.solve()
+        if solution.iterations == 0:
+            continue
+        bounded += 1
+        p = qp.problem
+        n = p.H.shape[0]
+        reference = proxsuite.proxqp.dense.QP(n, 0, n + p.C.shape[0])
+        reference.settings.eps_abs, reference.settings.eps_rel = 1e-10, 0.0
+        rows = np.vstack([np.eye(n), p.C])
+        low = np.concatenate([-p.tau_max, p.lower])
+        high = np.concatenate([p.tau_max, p.upper])
+        reference.init(p.H, p.g, None, None, rows, low, high)
+        reference.solve()
+        scale = 1.0 + np.abs(reference.results.x).max()
+        np.testing.assert_allclose(solution.tau, reference.results.x, atol=1e-6 * scale)
+    assert bounded > 0, "no problem had an active bound"
