@@ -13,7 +13,8 @@ from pathlib import Path
 
 from models.column import DEFAULT_COLUMN_FILE, load_column
 
-COARSE_RESOLUTION = 0.5  # [-] factor on each phase's intervals with --coarse
+# [-] factor on each phase's intervals with --coarse (at 0.5 the fine-cover NLP stalls)
+COARSE_RESOLUTION = 0.75
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -23,7 +24,9 @@ def main(argv: list[str] | None = None) -> int:
     build.add_argument("--only", default=None, help="solve only this trajectory (down, up)")
     build.add_argument("--column", default=str(DEFAULT_COLUMN_FILE), help="column TOML file")
     build.add_argument("--out", default=None, help="output directory (default: the library)")
-    build.add_argument("--coarse", action="store_true", help="half the collocation intervals")
+    build.add_argument(
+        "--coarse", action="store_true", help="3/4 of the collocation intervals (for tests)"
+    )
     view = commands.add_parser("view", help="animate a library trajectory in Meshcat")
     view.add_argument("name")
     view.add_argument("--column", default=str(DEFAULT_COLUMN_FILE), help="column TOML file")

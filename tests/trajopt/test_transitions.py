@@ -21,7 +21,7 @@ from trajopt.solution import TransitionSolution
 from trajopt.transitions import transition_specs
 
 pytestmark = pytest.mark.slow
-RESOLUTION = 0.5  # [-] --coarse: 2 intervals per phase (the library has 20 in all)
+RESOLUTION = 0.75  # [-] as `--coarse`: 15 intervals (the library: 20); at 0.5 the NLP stalls
 TOLERANCE = 1e-6  # [SI] constraint violation accepted at the solution
 FORCE_TOLERANCE = 1e-4  # [N] forces are NLP variables scaled by m g ~ 160 N
 
