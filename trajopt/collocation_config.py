@@ -46,7 +46,7 @@ class CollocationConfig:
     com_margin: float = 0.02
     collision_margin: float = 0.025
     cover: str = "fine"
-    collision_checks: int = 3
+    collision_checks: int = 2
     far_wall_height: float = 0.5
     edge_margin: float = 0.03
     axle_tilt_max: float = 0.05
