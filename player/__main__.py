@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen depth camera; must precede mujoco
 
@@ -122,7 +123,7 @@ def _walk_route(column_file: str, log_path: str, time_per_waypoint: float) -> in
         log.event(state.time, "done")
     wall = time.perf_counter() - start
     x, y, z, w = state.q[3:7]
-    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    roll = pin.rpy.matrixToRpy(pin.Quaternion(w, x, y, z).toRotationMatrix())[0]
     print(
         f"walked {state.time:.1f} s simulated in {wall:.1f} s wall; final roll "
         f"{roll:+.3f} rad; log: {log_path} (picture: python -m player plot {log_path})"

@@ -56,10 +56,9 @@ class TransitionOutcome:
 
     @property
     def roll_pitch(self) -> tuple[float, float]:
-        """[rad] final base roll and pitch."""
+        """[rad] final base roll and pitch (world frame, pinocchio's roll-pitch-yaw)."""
         x, y, z, w = self.final_q[3:7]
-        roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-        pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+        roll, pitch, _ = pin.rpy.matrixToRpy(pin.Quaternion(w, x, y, z).toRotationMatrix())
         return float(roll), float(pitch)
 
 

@@ -4,9 +4,9 @@
 intervals per phase, the rough collision cover) is solved from the transition-ready pose
 repeated; its keyframes, resampled on the manifold, seed the trapezoidal collocation NLP
 with the rough cover, whose solution seeds the same NLP with the fine cover (see
-:mod:`trajopt.collision_spheres`). *up* starts where *down*
-ends and ends in the ready pose; it is seeded with *down* played backwards (q reversed,
-v negated, the schedule reversed), which satisfies every kinematic constraint already.
+:mod:`trajopt.collision_spheres`). *up* starts where *down* ends and ends in the ready
+pose; it is seeded with *down* played backwards (q reversed, v negated, the schedule
+reversed), which satisfies every kinematic constraint already.
 """
 
 from __future__ import annotations
@@ -38,7 +38,6 @@ class PipelineConfig:
     """
 
     resolution: float = 1.0
-
     collocation: CollocationConfig = field(default_factory=CollocationConfig)
     solver: SolverConfig = field(default_factory=SolverConfig)
 
