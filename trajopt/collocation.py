@@ -22,7 +22,9 @@ acceleration may jump when a contact is made or broken). At each knot of phase p
   contact point at z = -s with zero tangential velocity (rolling, no slip); on the lower
   plate inside the landing region ``solid_from <= x <= solid_to`` of the scene (an
   earlier solve rolled the wheel past the lower tray's edge); a contact made at the
-  phase's start also arrives with zero velocity;
+  phase's start arrives with zero velocity, and one broken at its end leaves with zero
+  velocity (it stands still until it lifts): the constraints are then the same played
+  backwards, so *down* reversed is a feasible point of *up*;
 * friction pyramid ``|f_x|, |f_y| <= mu/sqrt(2) f_z``, ``f_min m g <= f_z <= f_max``: every
   active contact carries a share of the weight, so that none is lost to a small
   tracking error (with f_min = 0 the wheel carried 2 N and lifted off in MuJoCo);
@@ -279,7 +281,9 @@ def build_transition_problem(
                 else:
                     key = stance_of_key(problem, c, p)
                     opti.subject_to(P[:, ci] == problem.stance_points[key])
-                if not static and k == 0 and p > 0:
+                made = k == 0 and p > 0
+                broken = k == n and p + 1 < len(phases) and c not in phases[p + 1].active
+                if not static and (made or broken):
                     rows = [2] if c == "wheel" else [0, 1, 2]
                     opti.subject_to(Pdot[rows, ci] == 0)
             for c, plate in _swinging_near_plate(phases, p, k):

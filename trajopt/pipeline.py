@@ -5,8 +5,11 @@ intervals per phase, the rough collision cover) is solved from the transition-re
 repeated; its keyframes, resampled on the manifold, seed the trapezoidal collocation NLP
 with the rough cover, whose solution seeds the same NLP with the fine cover (see
 :mod:`trajopt.collision_spheres`). *up* starts where *down* ends and ends in the ready
-pose; it is seeded with *down* played backwards (q reversed, v negated, the schedule
-reversed), which satisfies every kinematic constraint already.
+pose; it is seeded with *down* played backwards (q reversed, v negated, a, tau and f as
+they are, the schedule reversed). Rigid-body dynamics without friction are reversible
+(``rnea(q, -v, a) = rnea(q, v, a)``) and the NLP's constraints and cost read the same
+backwards, so that seed is a feasible point of *up* and close to its optimum: IPOPT
+needs a few dozen iterations (most of the time is building the NLP).
 """
 
 from __future__ import annotations
@@ -155,6 +158,18 @@ def solve_down(
     return keyframes, solution
 
 
+def up_phases(spec: TransitionSpec, down: TransitionSolution) -> tuple[Phase, ...]:
+    """The schedule of *up*: ``down``'s reversed (its resolution), ``spec``'s duration bounds.
+
+    Raises:
+        ValueError: ``spec``'s contacts are not ``down``'s in reverse order.
+    """
+    phases = reversed_schedule(down.phases)
+    if tuple(p.active for p in phases) != tuple(p.active for p in spec.phases):
+        raise ValueError(f"{spec.name}: schedule is not the reverse of the down schedule")
+    return tuple(replace(p, duration=s.duration) for p, s in zip(phases, spec.phases, strict=True))
+
+
 def solve_up(
     robot: RobotModel,
     knots: KnotFunctions,
@@ -164,16 +179,10 @@ def solve_up(
     config: PipelineConfig,
 ) -> TransitionSolution:
     """*up* from the end of ``down`` back to the ready pose, seeded by ``down`` reversed."""
-    phases = reversed_schedule(down.phases)
-    if tuple(p.active for p in phases) != tuple(p.active for p in spec.phases):
-        raise ValueError(f"{spec.name}: schedule is not the reverse of the down schedule")
-    phases = tuple(
-        replace(p, duration=s.duration) for p, s in zip(phases, spec.phases, strict=True)
-    )
     return solve_collocation(
         robot,
         knots,
-        phases,
+        up_phases(spec, down),
         scene,
         config.collocation,
         spec.end_mode,

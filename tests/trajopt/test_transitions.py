@@ -14,10 +14,13 @@ import pytest
 from models import RobotModel
 from models.robot_description import FOOT_FRAMES, FOOT_RADIUS, WHEEL_RADIUS
 from trajopt.collision_spheres import COLLISION_SPHERES, contact_balls
+from trajopt.collocation import build_transition_problem
+from trajopt.collocation_config import CollocationConfig
 from trajopt.knot_functions import CONTACTS, KnotFunctions
-from trajopt.pipeline import PipelineConfig, solve_down, solve_up
+from trajopt.pipeline import PipelineConfig, solve_down, solve_up, time_reversed, up_phases
 from trajopt.scene import ManwayScene
 from trajopt.solution import TransitionSolution
+from trajopt.solve import max_violation, set_guess
 from trajopt.transitions import transition_specs
 
 pytestmark = pytest.mark.slow
@@ -187,3 +190,44 @@ def test_balance_and_clearance(robot: RobotModel, down: TransitionSolution) -> N
             centre = data.oMf[robot.frame_id(sphere.frame)].act(np.array(sphere.offset))
             assert centre[2] + scene.spacing >= sphere.radius
             assert _clearance_to_upper_plate(centre, scene) >= sphere.radius - 1e-6, sphere.name
+
+
+def test_feet_stand_still_when_they_touch_down_and_lift_off(
+    robot: RobotModel, down: TransitionSolution
+) -> None:
+    """At the knot where a foot's contact begins or ends its contact point is at rest
+    (pinocchio's Jacobian, not the NLP's): no foot lands or leaves sliding."""
+    data = robot.model.createData()
+    checked = 0
+    for p in range(1, len(down.phases)):
+        before, after = down.phases[p - 1], down.phases[p]
+        j = sum(ph.n_intervals for ph in down.phases[:p])  # the knot the two phases share
+        q, v = down.q[j], down.v[j]
+        pin.computeJointJacobians(robot.model, data, q)
+        pin.updateFramePlacements(robot.model, data)
+        for c, name in enumerate(FOOT_FRAMES):
+            if (name in before.active) != (name in after.active):
+                checked += 1
+                speed = np.linalg.norm(_contact_jacobian(robot, data, c) @ v)
+                assert speed < 1e-6, (before.name, after.name, name, speed)
+    assert checked == 8  # each foot leaves the upper plate once and lands on the lower once
+
+
+def test_down_played_backwards_is_a_feasible_point_of_up(
+    robot: RobotModel, solutions: dict[str, TransitionSolution]
+) -> None:
+    """The reason *up* is cheap: its NLP holds at *down* reversed (q reversed, v negated,
+    the schedule reversed) to the solver's tolerance, before any iteration."""
+    knots = KnotFunctions(robot)
+    spec = transition_specs()["up"]
+    down = solutions["down"]
+    problem = build_transition_problem(
+        robot, knots, up_phases(spec, down), ManwayScene(), CollocationConfig(), spec.end_mode
+    )
+    opti = problem.opti
+    opti.set_value(problem.q_start, down.q[-1])
+    opti.set_value(problem.q_end, down.q[0])
+    set_guess(problem, knots, time_reversed(down.knots))
+    at_guess = opti.initial() + opti.value_parameters()
+    violation = max_violation(opti, lambda e: opti.debug.value(e, at_guess))
+    assert violation < TOLERANCE
