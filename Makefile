@@ -4,6 +4,9 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 export MUJOCO_GL ?= egl
+# one BLAS thread: IPOPT's MUMPS factorises small fronts, and a second OpenBLAS thread
+# only spun (the library build used 1 min 50 s of system time for no gain in wall time)
+export OPENBLAS_NUM_THREADS ?= 1
 
 .PHONY: help setup mission test test-fast library view bench lint format
 

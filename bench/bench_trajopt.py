@@ -13,6 +13,11 @@ from pathlib import Path
 from models import default_column
 from trajopt.build import build_library
 
+STAGES = {  # what each transition's solve time covers (trajopt.pipeline)
+    "down": "keyframes + rough-cover + fine-cover collocation",
+    "up": "fine-cover collocation seeded by down reversed",
+}
+
 
 def run() -> dict[str, dict]:
     start = time.perf_counter()
@@ -30,7 +35,7 @@ def run() -> dict[str, dict]:
         figures[f"trajopt_{row.name}_solve_time"] = {
             "value": row.solve_time,
             "unit": "s",
-            "note": f"keyframes + rough + fine collocation, IPOPT {row.status} (target < 60 s)",
+            "note": f"{STAGES.get(row.name, 'collocation')}, IPOPT {row.status} (target < 60 s)",
         }
         figures[f"trajopt_{row.name}_iterations"] = {
             "value": row.iterations,

@@ -7,7 +7,7 @@ a TOML file validated by :mod:`models.column`.
 
 from models.column import ColumnGeometry, Manway, Tray, default_column, load_column
 from models.exceptions import ColumnConfigError, ModelError, RobotModelError
-from models.robot_model import RobotModel
+from models.robot_model import RobotModel, base_roll_pitch
 from models.units import INCH
 
 __all__ = [
@@ -19,6 +19,7 @@ __all__ = [
     "RobotModel",
     "RobotModelError",
     "Tray",
+    "base_roll_pitch",
     "default_column",
     "load_column",
 ]

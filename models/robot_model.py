@@ -190,3 +190,11 @@ class RobotModel:
         lowest = min(data.oMf[self.frame_id(f)].translation[2] for f in self.foot_frames)
         q[2] = ground_height - lowest + rd.FOOT_RADIUS
         return q
+
+
+def base_roll_pitch(q: np.ndarray) -> tuple[float, float]:
+    """[rad] roll and pitch of the base of configuration ``q`` (quaternion xyzw at
+    ``q[3:7]``, world frame), pinocchio's roll-pitch-yaw convention."""
+    x, y, z, w = q[3:7]
+    roll, pitch, _ = pin.rpy.matrixToRpy(pin.Quaternion(w, x, y, z).toRotationMatrix())
+    return float(roll), float(pitch)

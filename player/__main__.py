@@ -9,14 +9,13 @@ import time
 from pathlib import Path
 
 import numpy as np
-import pinocchio as pin
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen depth camera; must precede mujoco
 
 
 from models.column import DEFAULT_COLUMN_FILE, load_column
 from models.mujoco_scene import CAMERA_FOVY, CAMERA_HEIGHT, CAMERA_WIDTH
-from models.robot_model import RobotModel
+from models.robot_model import RobotModel, base_roll_pitch
 
 
 def _walk_route(column_file: str, log_path: str, time_per_waypoint: float) -> int:
@@ -122,8 +121,7 @@ def _walk_route(column_file: str, log_path: str, time_per_waypoint: float) -> in
             )
         log.event(state.time, "done")
     wall = time.perf_counter() - start
-    x, y, z, w = state.q[3:7]
-    roll = pin.rpy.matrixToRpy(pin.Quaternion(w, x, y, z).toRotationMatrix())[0]
+    roll = base_roll_pitch(state.q)[0]
     print(
         f"walked {state.time:.1f} s simulated in {wall:.1f} s wall; final roll "
         f"{roll:+.3f} rad; log: {log_path} (picture: python -m player plot {log_path})"

@@ -17,7 +17,7 @@ import pinocchio as pin
 import library
 from models.column import ColumnGeometry
 from models.robot_description import FOOT_RADIUS
-from models.robot_model import RobotModel
+from models.robot_model import RobotModel, base_roll_pitch
 from player.exceptions import PlayerError
 from player.logging import McapLogger
 from player.mujoco_backend import MujocoBackend
@@ -57,9 +57,7 @@ class TransitionOutcome:
     @property
     def roll_pitch(self) -> tuple[float, float]:
         """[rad] final base roll and pitch (world frame, pinocchio's roll-pitch-yaw)."""
-        x, y, z, w = self.final_q[3:7]
-        roll, pitch, _ = pin.rpy.matrixToRpy(pin.Quaternion(w, x, y, z).toRotationMatrix())
-        return float(roll), float(pitch)
+        return base_roll_pitch(self.final_q)
 
 
 def play_transition(

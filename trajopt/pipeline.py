@@ -73,14 +73,14 @@ def solve_collocation(
     q_start: np.ndarray,
     q_end: np.ndarray | None,
     label: str,
-    config: PipelineConfig,
+    solver: SolverConfig,
 ) -> TransitionSolution:
     """The collocation NLP of ``phases`` with the margins and cover of ``stage``, from
-    ``guess``."""
+    ``guess``, solved with the IPOPT settings ``solver``."""
     problem = build_transition_problem(
         robot, knots, phases, scene, stage, end_mode, start_mode="fixed"
     )
-    return solve_problem(problem, knots, guess, q_start, q_end, label=label, config=config.solver)
+    return solve_problem(problem, knots, guess, q_start, q_end, label=label, config=solver)
 
 
 def solve_keyframes(
@@ -145,7 +145,7 @@ def solve_down(
                 keyframes.q[0],
                 None,
                 f"{spec.name}: collocation, {stage.cover} cover",
-                config,
+                config.solver,
             )
         )
     rough, fine = stages
@@ -190,7 +190,7 @@ def solve_up(
         down.q[-1].copy(),
         down.q[0].copy(),
         f"{spec.name}: collocation, {config.collocation.cover} cover",
-        config,
+        config.solver,
     )
 
 

@@ -7,16 +7,9 @@ import pytest
 from models import robot_description as rd
 from models.column import default_column
 from models.mujoco_scene import build_scene
-from models.robot_model import RobotModel
+from models.robot_model import RobotModel, base_roll_pitch
 from player.mujoco_backend import MujocoBackend
 from player.stand_controller import StandController
-
-
-def roll_pitch(quat_xyzw: np.ndarray) -> tuple[float, float]:
-    x, y, z, w = quat_xyzw
-    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1, 1))
-    return float(roll), float(pitch)
 
 
 def test_stands_still_for_five_seconds():
@@ -28,7 +21,7 @@ def test_stands_still_for_five_seconds():
     worst_tilt = 0.0
     for _ in range(int(round(5.0 / backend.dt))):
         state = backend.step(controller.torques(state.q, state.v))
-        worst_tilt = max(worst_tilt, *map(abs, roll_pitch(state.q[3:7])))
+        worst_tilt = max(worst_tilt, *map(abs, base_roll_pitch(state.q)))
 
     assert abs(state.q[2] - height0) < 0.01
     assert worst_tilt < 0.05

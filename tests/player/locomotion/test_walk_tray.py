@@ -11,20 +11,13 @@ import numpy as np
 import pytest
 
 from models.column import DEFAULT_COLUMN_FILE, column_from_dict, default_column
-from models.robot_model import RobotModel
+from models.robot_model import RobotModel, base_roll_pitch
 from player.locomotion import LocomotionStack, default_route
 
 WAYPOINT_TOLERANCE = 0.05  # [m]
 MANWAY_BUFFER = 0.05  # [m] footholds stay this far outside the manway box
 LANDING_ERROR = 0.015  # [m] allowed distance of a landed foot from its planned foothold
 TIME_PER_WAYPOINT = 90.0  # [s] simulated time allowed for each leg of the route
-
-
-def roll_pitch(quat_xyzw):
-    x, y, z, w = quat_xyzw
-    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
-    return roll, pitch
 
 
 def rotated_column():
@@ -65,7 +58,7 @@ def test_walks_waypoints_safely(make_column):
             max_tau_ratio = max(max_tau_ratio, float(np.max(np.abs(tau) / robot.tau_max)))
             state = backend.step(tau)
             assert state.q[2] - column.trays[0].height > 0.2, "the base fell"
-            worst_tilt = max(worst_tilt, *map(abs, roll_pitch(state.q[3:7])))
+            worst_tilt = max(worst_tilt, *map(abs, base_roll_pitch(state.q)))
             if walker.standing and np.linalg.norm(walker.phi - goal) < 0.01:
                 break
         errors.append(float(np.linalg.norm(state.q[:2] - goal)))
