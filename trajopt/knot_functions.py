@@ -111,8 +111,9 @@ class KnotFunctions:
         boxes = upper_plate_boxes(geometry, far_wall)
         # The fine cover's clearances share each body's kinematics: merging common
         # subexpressions takes them from 13270 to 5974 instructions and halves the time
-        # to differentiate and evaluate the fine NLP (the rough cover is left as it is:
-        # the keyframe and rough stages converge on its present rounding).
+        # to differentiate and evaluate the fine NLP (measured: built in ~30 s, not ~55 s).
+        # The rough cover is left unmerged: with it merged too, the rough stage once ended
+        # locally infeasible from the keyframes (those stages are sensitive to rounding).
         self.collisions: dict[str, cs.Function] = {}
         for cover, spheres in COVERS.items():
             rows = []
