@@ -15,10 +15,11 @@ Solids (all in the transition frame):
   plate (``z in [-s, 0]``): the robot never goes back under the plate it leaves, nor
   under the hole's long sides, which is conservative and stops the optimiser from
   tunnelling a sphere through the 6 mm plate between two checks. The far part is a wall
-  from the plate's underside to ``FAR_WALL_HEIGHT`` above it: the robot never goes over
-  it (the arm reaches through the hole, and the robot ends standing under it), and a
-  ball that came down over it could cut through a 6 mm slab between two checks (an
-  earlier solve passed the fork through it that way); from below it is the real slab;
+  from the plate's underside to ``CollocationConfig.far_wall_height`` above it: the
+  robot never goes over it (the arm reaches through the hole, and the robot ends
+  standing under it), and a ball that came down over it could cut through a 6 mm slab
+  between two checks (an earlier solve passed the fork through it that way); from below
+  it is the real slab;
 * lower plate: the half-space ``z < -s``. Assumption: the lower tray's own manway (on the
   other side of the column) is farther than ``lower_plate_solid_from`` behind the hole's
   centre, so the lower plate is solid for ``x >= lower_plate_solid_from``;

@@ -15,7 +15,9 @@ from trajopt.exceptions import SolveError
 from trajopt.knot_functions import CONTACTS, KnotFunctions
 from trajopt.solution import TransitionGuess, TransitionSolution, global_knot_arrays
 
-EXPAND = True  # [-] expand the MX graph into SX: 15 s to build, then each iteration 2-3x faster
+# [-] expand the MX graph into SX: the fine NLP then takes ~30 s to build (~9 s left as
+# MX), and each iteration is 2-3x faster
+EXPAND = True
 
 
 @dataclass(frozen=True, slots=True)

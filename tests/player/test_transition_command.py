@@ -28,7 +28,8 @@ def test_up_is_played_and_logged(tmp_path: Path, capsys: pytest.CaptureFixture[s
     assert "trunk touched a plate: no" in capsys.readouterr().out
     records = read_log(log)
     states = records["/state"]
-    duration = library.load("up").t[-1] - library.load("up").t[0]
+    planned = library.load("up")
+    duration = planned.t[-1] - planned.t[0]
     assert states[-1]["t"] - states[0]["t"] >= duration  # the trajectory and the settling
     assert len(states) >= 0.99 * 100.0 * duration  # at the logger's 100 Hz
     events = [e.get("text") for e in records["/event"]]
