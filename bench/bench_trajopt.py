@@ -1,7 +1,10 @@
 """Solve time and iterations of each transition at full resolution, from scratch.
 
 Writes no library file (``build_library(write=False)``). Target (issue 3): each transition
-under 60 s on the 2-core CI machine, the whole library under 5 minutes.
+under 60 s on the 2-core CI machine, the whole library under 5 minutes. The library is
+built as ``make library`` builds it (each collocation NLP of *down* built in a child
+process while the stage before it solves); *down* is then solved again in one process,
+in the same run, for the gain of the background builds.
 """
 
 from __future__ import annotations
@@ -12,10 +15,12 @@ from pathlib import Path
 
 from models import default_column
 from trajopt.build import build_library
+from trajopt.pipeline import PipelineConfig
 
-STAGES = {  # what each transition's solve time covers (trajopt.pipeline)
-    "down": "keyframes + rough-cover + fine-cover collocation",
-    "up": "fine-cover collocation seeded by down reversed",
+STAGES = {  # what each transition's solve time covers (trajopt.pipeline.Transitions)
+    "down": "wall time of keyframes + rough-cover + fine-cover collocation, each "
+    "collocation NLP built on the second core while the stage before it solves",
+    "up": "build + IPOPT of the fine-cover collocation seeded by down reversed",
 }
 
 
@@ -42,4 +47,20 @@ def run() -> dict[str, dict]:
             "unit": "-",
             "note": f"IPOPT iterations, max violation {row.max_violation:.1e}",
         }
+    with tempfile.TemporaryDirectory() as out:
+        (one,), _ = build_library(
+            default_column(), Path(out), only="down", config=PipelineConfig(background=False)
+        )
+    down = next(r for r in rows if r.name == "down")
+    figures["trajopt_down_solve_time_one_process"] = {
+        "value": one.solve_time,
+        "unit": "s",
+        "note": f"down with every NLP built in the process that solves it, {one.iterations} "
+        "iterations (the same iterates)",
+    }
+    figures["trajopt_down_background_build_speedup"] = {
+        "value": one.solve_time / down.solve_time,
+        "unit": "x",
+        "note": "down one-process time / with background builds, same run",
+    }
     return figures

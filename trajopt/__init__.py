@@ -7,7 +7,7 @@ point: ``python -m trajopt build|view``. This package never imports ``player``.
 Public API::
 
     rows, solutions = build_library(column, out_dir, only="down", config=PipelineConfig(0.5))
-    keyframes, down = solve_down(robot, KnotFunctions(robot), ManwayScene(), spec, config)
+    found = solve_transitions(robot, KnotFunctions(robot), ManwayScene(), specs, config)
 """
 
 from trajopt.build import BuildRow, build_library, format_table
@@ -15,7 +15,7 @@ from trajopt.collocation import TransitionProblem, build_transition_problem
 from trajopt.collocation_config import CollocationConfig
 from trajopt.exceptions import ScheduleError, SolveError, TrajoptError
 from trajopt.knot_functions import CONTACTS, KnotFunctions
-from trajopt.pipeline import PipelineConfig, solve_down, solve_up
+from trajopt.pipeline import PipelineConfig, Transitions, solve_transitions
 from trajopt.scene import ManwayScene
 from trajopt.schedule import Phase
 from trajopt.solution import TransitionGuess, TransitionSolution
@@ -36,6 +36,7 @@ __all__ = [
     "TrajoptError",
     "TransitionGuess",
     "TransitionProblem",
+    "Transitions",
     "TransitionSolution",
     "TransitionSpec",
     "build_library",
@@ -43,8 +44,7 @@ __all__ = [
     "down_phases",
     "format_table",
     "ready_configuration",
-    "solve_down",
     "solve_problem",
-    "solve_up",
+    "solve_transitions",
     "transition_specs",
 ]

@@ -1,7 +1,8 @@
 """Regenerate the transition library: solve, write with :func:`library.save`, report.
 
 Each row of the final table: trajectory name, IPOPT status, iterations, solve time [s]
-(keyframes plus collocation) and the largest constraint violation at the solution.
+(:class:`trajopt.pipeline.Transitions` says what it covers) and the largest constraint
+violation at the solution.
 A transition whose NLP did not converge is reported and **not** written.
 """
 
@@ -14,7 +15,7 @@ import library
 from models import ColumnGeometry, RobotModel
 from trajopt.export import to_trajectory
 from trajopt.knot_functions import KnotFunctions
-from trajopt.pipeline import PipelineConfig, pose_summary, solve_down, solve_up
+from trajopt.pipeline import PipelineConfig, pose_summary, solve_transitions
 from trajopt.scene import ManwayScene
 from trajopt.solution import TransitionSolution
 from trajopt.transitions import ARM_PRE_MOTION, transition_specs
@@ -28,7 +29,8 @@ class BuildRow:
         name: trajectory name.
         status: IPOPT's return status.
         iterations: [-] IPOPT iterations of the collocation NLP.
-        solve_time: [s] keyframes plus collocation.
+        solve_time: [s] *down*: wall time of its whole pipeline; *up*: its NLP's build
+            plus its IPOPT run.
         max_violation: [SI] largest constraint violation.
         written: the file written, or None if the solve did not converge.
     """
@@ -71,14 +73,13 @@ def build_library(
         raise KeyError(f"no transition named {only!r}; known: {sorted(specs)}")
     rows: list[BuildRow] = []
     solutions: dict[str, TransitionSolution] = {}
-    keyframes, down = solve_down(robot, knots, scene, specs["down"], cfg)
-    solutions["down"] = down
-    if only in (None, "up"):
-        solutions["up"] = solve_up(robot, knots, scene, specs["up"], down, cfg)
+    found = solve_transitions(robot, knots, scene, specs, cfg, with_up=only in (None, "up"))
+    solutions["down"] = found.down
+    if found.up is not None:
+        solutions["up"] = found.up
     for name, solution in solutions.items():
         if only is not None and name != only:
             continue
-        extra = keyframes.report.solve_time if name == "down" else 0.0
         path = None
         if solution.converged and write:
             trajectory = to_trajectory(solution, specs[name], robot, column, _notes(solution))
@@ -89,7 +90,7 @@ def build_library(
                 name,
                 report.status,
                 report.iterations,
-                report.solve_time + extra,
+                report.solve_time,
                 report.max_constraint_violation,
                 path,
             )

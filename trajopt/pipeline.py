@@ -10,10 +10,18 @@ they are, the schedule reversed). Rigid-body dynamics without friction are rever
 (``rnea(q, -v, a) = rnea(q, v, a)``) and the NLP's constraints and cost read the same
 backwards, so that seed is a feasible point of *up* and close to its optimum: IPOPT
 needs a few dozen iterations (most of the time is building the NLP).
+
+Building a collocation NLP's solver takes 15-30 s of one core and needs only the schedule,
+so with ``PipelineConfig.background`` each collocation stage is built in a child process
+while the stage before it solves (:mod:`trajopt.stage_worker`): the rough stage while the
+keyframes solve, the fine stage while the rough one solves, *up* while *down*'s fine
+stage solves. The iterates are those of the one-process pipeline to the last bit.
 """
 
 from __future__ import annotations
 
+import time
+from contextlib import ExitStack
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -27,6 +35,7 @@ from trajopt.scene import ManwayScene
 from trajopt.schedule import Phase, reversed_schedule
 from trajopt.solution import TransitionGuess, TransitionSolution
 from trajopt.solve import SolverConfig, solve_problem
+from trajopt.stage_worker import Stage, StageSpec, start_stage
 from trajopt.transitions import TransitionSpec, coarse, ready_configuration
 
 
@@ -38,11 +47,32 @@ class PipelineConfig:
         resolution: [-] factor on each phase's ``n_intervals`` (1 = full, 0.5 = coarse).
         collocation: constraint margins and cost weights.
         solver: IPOPT options.
+        background: build each collocation stage's NLP in a child process while the
+            stage before it solves (uses a second core; same result).
     """
 
     resolution: float = 1.0
     collocation: CollocationConfig = field(default_factory=CollocationConfig)
     solver: SolverConfig = field(default_factory=SolverConfig)
+    background: bool = True
+
+
+@dataclass(frozen=True, slots=True)
+class Transitions:
+    """What :func:`solve_transitions` found.
+
+    Attributes:
+        keyframes: the quasi-static keyframes of *down*.
+        down: *down*; its report counts the iterations of both collocation stages and,
+            as ``solve_time``, the wall time [s] of the whole *down* pipeline (keyframes,
+            both stages and their builds).
+        up: *up* (None if not asked for); its ``solve_time`` [s] is its own NLP's build
+            plus its IPOPT run (the build overlaps *down* when built in the background).
+    """
+
+    keyframes: TransitionSolution
+    down: TransitionSolution
+    up: TransitionSolution | None
 
 
 def keyframe_phases(phases: tuple[Phase, ...]) -> tuple[Phase, ...]:
@@ -60,27 +90,6 @@ def time_reversed(guess: TransitionGuess) -> TransitionGuess:
         forces=tuple(f[::-1].copy() for f in reversed(guess.forces)),
         durations=guess.durations[::-1].copy(),
     )
-
-
-def solve_collocation(
-    robot: RobotModel,
-    knots: KnotFunctions,
-    phases: tuple[Phase, ...],
-    scene: ManwayScene,
-    stage: CollocationConfig,
-    end_mode: str,
-    guess: TransitionGuess,
-    q_start: np.ndarray,
-    q_end: np.ndarray | None,
-    label: str,
-    solver: SolverConfig,
-) -> TransitionSolution:
-    """The collocation NLP of ``phases`` with the margins and cover of ``stage``, from
-    ``guess``, solved with the IPOPT settings ``solver``."""
-    problem = build_transition_problem(
-        robot, knots, phases, scene, stage, end_mode, start_mode="fixed"
-    )
-    return solve_problem(problem, knots, guess, q_start, q_end, label=label, config=solver)
 
 
 def solve_keyframes(
@@ -113,85 +122,70 @@ def solve_keyframes(
     )
 
 
-def solve_down(
-    robot: RobotModel,
-    knots: KnotFunctions,
-    scene: ManwayScene,
-    spec: TransitionSpec,
-    config: PipelineConfig,
-) -> tuple[TransitionSolution, TransitionSolution]:
-    """(keyframe solution, dynamic solution) of *down* from scratch.
-
-    The keyframe problem chooses the ready pose (``spec.start_mode``); the collocation
-    NLP starts from exactly that pose. The dynamic solution's report is the fine-cover
-    solve's, with the iterations and solve time of both collocation stages.
-    """
-    q_start = ready_configuration(robot, scene)
-    key_phases = keyframe_phases(spec.phases)
-    keyframes = solve_keyframes(robot, knots, scene, spec, config, q_start)
-    phases = coarse(spec.phases, config.resolution)
-    guess = resample(knots, key_phases, keyframes.knots, phases, has_velocity=False)
-    stages = []
-    for stage in (config.collocation.rough(), config.collocation):
-        stages.append(
-            solve_collocation(
-                robot,
-                knots,
-                phases,
-                scene,
-                stage,
-                spec.end_mode,
-                stages[-1].knots if stages else guess,
-                keyframes.q[0],
-                None,
-                f"{spec.name}: collocation, {stage.cover} cover",
-                config.solver,
-            )
-        )
-    rough, fine = stages
-    report = replace(
-        fine.report,
-        iterations=rough.report.iterations + fine.report.iterations,
-        solve_time=rough.report.solve_time + fine.report.solve_time,
-    )
-    solution = replace(fine, report=report)
-    return keyframes, solution
-
-
-def up_phases(spec: TransitionSpec, down: TransitionSolution) -> tuple[Phase, ...]:
-    """The schedule of *up*: ``down``'s reversed (its resolution), ``spec``'s duration bounds.
+def up_phases(spec: TransitionSpec, down_phases: tuple[Phase, ...]) -> tuple[Phase, ...]:
+    """The schedule of *up*: ``down_phases`` reversed (their resolution), ``spec``'s
+    duration bounds.
 
     Raises:
-        ValueError: ``spec``'s contacts are not ``down``'s in reverse order.
+        ValueError: ``spec``'s contacts are not those of ``down_phases`` in reverse order.
     """
-    phases = reversed_schedule(down.phases)
+    phases = reversed_schedule(down_phases)
     if tuple(p.active for p in phases) != tuple(p.active for p in spec.phases):
         raise ValueError(f"{spec.name}: schedule is not the reverse of the down schedule")
     return tuple(replace(p, duration=s.duration) for p, s in zip(phases, spec.phases, strict=True))
 
 
-def solve_up(
+def solve_transitions(
     robot: RobotModel,
     knots: KnotFunctions,
     scene: ManwayScene,
-    spec: TransitionSpec,
-    down: TransitionSolution,
+    specs: dict[str, TransitionSpec],
     config: PipelineConfig,
-) -> TransitionSolution:
-    """*up* from the end of ``down`` back to the ready pose, seeded by ``down`` reversed."""
-    return solve_collocation(
-        robot,
-        knots,
-        up_phases(spec, down),
-        scene,
-        config.collocation,
-        spec.end_mode,
-        time_reversed(down.knots),
-        down.q[-1].copy(),
-        down.q[0].copy(),
-        f"{spec.name}: collocation, {config.collocation.cover} cover",
-        config.solver,
+    with_up: bool = True,
+) -> Transitions:
+    """*down* from scratch (keyframes, rough-cover then fine-cover collocation) and, if
+    ``with_up``, *up* seeded by *down* reversed.
+
+    The keyframe problem chooses the ready pose (``specs["down"].start_mode``); the
+    collocation NLPs start from exactly that pose.
+    """
+    tic = time.perf_counter()
+    down_spec = specs["down"]
+    phases = coarse(down_spec.phases, config.resolution)
+
+    def stage(name: str, schedule: tuple[Phase, ...], collocation: CollocationConfig) -> StageSpec:
+        label = f"{name}: collocation, {collocation.cover} cover"
+        end_mode = specs[name].end_mode
+        return StageSpec(schedule, scene, collocation, end_mode, label, config.solver)
+
+    rough_spec = stage("down", phases, config.collocation.rough())
+    fine_spec = stage("down", phases, config.collocation)
+    with ExitStack() as stages:
+
+        def start(spec: StageSpec) -> Stage:
+            return stages.enter_context(start_stage(robot, knots, spec, config.background))
+
+        rough_stage = start(rough_spec)  # builds while the keyframes solve
+        q_ready = ready_configuration(robot, scene)
+        keyframes = solve_keyframes(robot, knots, scene, down_spec, config, q_ready)
+        key_phases = keyframe_phases(down_spec.phases)
+        guess = resample(knots, key_phases, keyframes.knots, phases, has_velocity=False)
+        fine_stage = start(fine_spec)  # builds while the rough stage solves
+        q_start = keyframes.q[0]
+        rough = rough_stage.solve(guess, q_start)
+        fine = fine_stage.solve(rough.knots, q_start)
+    report = replace(
+        fine.report,
+        iterations=rough.report.iterations + fine.report.iterations,
+        solve_time=time.perf_counter() - tic,
     )
+    down = replace(fine, report=report)
+    up = None
+    if with_up:  # built here, after down: overlapped with down's fine stage, both slowed
+        up_spec = stage("up", up_phases(specs["up"], phases), config.collocation)
+        with start_stage(robot, knots, up_spec, background=False) as up_stage:
+            up = up_stage.solve(time_reversed(down.knots), down.q[-1].copy(), down.q[0].copy())
+    return Transitions(keyframes, down, up)
 
 
 def pose_summary(q: np.ndarray) -> str:

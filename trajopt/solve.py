@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import casadi as cs
@@ -67,10 +67,169 @@ def set_guess(problem: TransitionProblem, knots: KnotFunctions, guess: Transitio
 
 def max_violation(opti: cs.Opti, value: Callable) -> float:
     """Largest violation [SI] of the constraints ``lbg <= g <= ubg`` at the current point."""
-    g = np.asarray(value(opti.g)).ravel()
-    lbg = np.asarray(value(opti.lbg)).ravel()
-    ubg = np.asarray(value(opti.ubg)).ravel()
+    return bound_violation(
+        np.asarray(value(opti.g)).ravel(),
+        np.asarray(value(opti.lbg)).ravel(),
+        np.asarray(value(opti.ubg)).ravel(),
+    )
+
+
+def bound_violation(g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) -> float:
+    """Largest violation [SI] of ``lbg <= g <= ubg`` (0 when all hold)."""
     return float(max(np.max(lbg - g, initial=0.0), np.max(g - ubg, initial=0.0)))
+
+
+class _Progress(cs.Callback):
+    """IPOPT's iteration callback: a progress line every ``print_every`` iterations.
+
+    ``lbg``, ``ubg`` and ``label`` are set before each solve (the bounds hold parameters).
+    """
+
+    def __init__(self, nx: int, ng: int, np_: int, print_every: int) -> None:
+        cs.Callback.__init__(self)
+        self._sizes = {"x": nx, "f": 1, "g": ng, "lam_x": nx, "lam_g": ng, "lam_p": np_}
+        self.print_every = print_every
+        self.lbg = np.zeros(ng)
+        self.ubg = np.zeros(ng)
+        self.label = ""
+        self.iteration = 0
+        self.construct("progress", {})
+
+    def get_n_in(self) -> int:
+        return cs.nlpsol_n_out()
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return cs.nlpsol_out(i)
+
+    def get_name_out(self, i: int) -> str:
+        return "ret"
+
+    def get_sparsity_in(self, i: int) -> cs.Sparsity:
+        return cs.Sparsity.dense(self._sizes[cs.nlpsol_out(i)], 1)
+
+    def eval(self, arg: Sequence[cs.DM]) -> list[int]:
+        if self.print_every and self.iteration % self.print_every == 0:
+            g = np.asarray(arg[cs.nlpsol_out().index("g")]).ravel()
+            objective = float(arg[cs.nlpsol_out().index("f")])
+            print(
+                f"  [{self.label}] iter {self.iteration:4d}  objective {objective:12.6g}  "
+                f"infeasibility {bound_violation(g, self.lbg, self.ubg):9.3e}",
+                flush=True,
+            )
+        self.iteration += 1
+        return [0]
+
+
+@dataclass
+class PreparedProblem:
+    """A built NLP with its IPOPT solver constructed (the expensive step: expanding the
+    graph and generating its derivatives), ready for :func:`solve_prepared`.
+
+    Attributes:
+        problem: the NLP.
+        solver: CasADi's IPOPT ``nlpsol`` of it.
+        progress: its iteration callback (kept alive here).
+        label: name used in the progress lines.
+        build_time: [s] wall time to construct ``solver``.
+    """
+
+    problem: TransitionProblem
+    solver: cs.Function
+    progress: _Progress
+    label: str
+    build_time: float
+
+
+def prepare_problem(
+    problem: TransitionProblem, label: str = "", config: SolverConfig | None = None
+) -> PreparedProblem:
+    """Construct the IPOPT solver of ``problem`` (takes most of a small solve's time)."""
+    cfg = config or SolverConfig()
+    opti = problem.opti
+    tic = time.perf_counter()
+    progress = _Progress(opti.nx, opti.ng, opti.np, cfg.print_every)
+    solver = cs.nlpsol(
+        "transition",
+        "ipopt",
+        {"x": opti.x, "p": opti.p, "f": opti.f, "g": opti.g},
+        {
+            "expand": EXPAND,
+            "print_time": False,
+            "iteration_callback": progress,
+            "ipopt": {
+                "max_iter": cfg.max_iter,
+                "tol": cfg.tol,
+                "constr_viol_tol": cfg.constr_viol_tol,
+                "acceptable_tol": cfg.acceptable_tol,
+                "acceptable_iter": cfg.acceptable_iter,
+                "acceptable_constr_viol_tol": cfg.constr_viol_tol,
+                "print_level": cfg.print_level,
+                "sb": "yes",
+                "mu_strategy": "adaptive",
+            },
+        },
+    )
+    return PreparedProblem(problem, solver, progress, label, time.perf_counter() - tic)
+
+
+def solve_prepared(
+    prepared: PreparedProblem,
+    knots: KnotFunctions,
+    guess: TransitionGuess,
+    q_start: np.ndarray,
+    q_end: np.ndarray | None = None,
+) -> TransitionSolution:
+    """Solve a prepared NLP from ``guess``; returns the solution (check ``converged``).
+
+    The report's ``solve_time`` is the construction plus the IPOPT run [s].
+
+    Raises:
+        SolveError: IPOPT failed with an error before producing an iterate.
+    """
+    problem, label = prepared.problem, prepared.label
+    opti = problem.opti
+    opti.set_value(problem.q_start, q_start)
+    opti.set_value(problem.q_end, q_start if q_end is None else q_end)
+    set_guess(problem, knots, guess)
+    at_guess = opti.initial() + opti.value_parameters()
+    p = np.asarray(opti.debug.value(opti.p, at_guess)).ravel()
+    lbg = np.asarray(opti.debug.value(opti.lbg, at_guess)).ravel()
+    ubg = np.asarray(opti.debug.value(opti.ubg, at_guess)).ravel()
+    prepared.progress.lbg, prepared.progress.ubg = lbg, ubg
+    prepared.progress.label, prepared.progress.iteration = label, 0
+    tic = time.perf_counter()
+    try:
+        result = prepared.solver(x0=opti.debug.value(opti.x, at_guess), p=p, lbg=lbg, ubg=ubg)
+    except RuntimeError as error:
+        raise SolveError(f"[{label}] IPOPT stopped: {error}", problem) from error
+    elapsed = time.perf_counter() - tic
+    stats = prepared.solver.stats()
+    x = np.asarray(result["x"]).ravel()
+    x_sym, p_sym = opti.x, opti.p  # each access builds the vector anew (~30 ms)
+
+    def value(expression: cs.MX | float) -> np.ndarray:
+        if not isinstance(expression, cs.MX):
+            return np.asarray(expression)
+        out = cs.Function("value", [x_sym, p_sym], [expression])(x, p)
+        return np.asarray(out) if out.numel() > 1 else np.asarray(float(out))
+
+    report = SolverReport(
+        status=str(stats.get("return_status", "unknown")),
+        iterations=int(stats.get("iter_count", -1)),
+        objective=float(result["f"]),
+        max_constraint_violation=bound_violation(np.asarray(result["g"]).ravel(), lbg, ubg),
+        solve_time=prepared.build_time + elapsed,
+    )
+    print(
+        f"  [{label}] {report.status}: {report.iterations} iterations, built in "
+        f"{prepared.build_time:.1f} s, solved in {elapsed:.1f} s, max violation "
+        f"{report.max_constraint_violation:.2e}",
+        flush=True,
+    )
+    return extract_solution(problem, value, report)
 
 
 def solve_problem(
@@ -82,67 +241,9 @@ def solve_problem(
     label: str = "",
     config: SolverConfig | None = None,
 ) -> TransitionSolution:
-    """Solve ``problem`` from ``guess``; returns the solution (check ``converged``).
-
-    Raises:
-        SolveError: IPOPT failed with an error before producing an iterate.
-    """
-    cfg = config or SolverConfig()
-    opti = problem.opti
-    opti.set_value(problem.q_start, q_start)
-    opti.set_value(problem.q_end, q_start if q_end is None else q_end)
-    set_guess(problem, knots, guess)
-
-    def progress(iteration: int) -> None:
-        if cfg.print_every and iteration % cfg.print_every == 0:
-            objective = float(opti.debug.value(opti.f))
-            violation = max_violation(opti, opti.debug.value)
-            print(
-                f"  [{label}] iter {iteration:4d}  objective {objective:12.6g}  "
-                f"infeasibility {violation:9.3e}",
-                flush=True,
-            )
-
-    opti.callback(progress)
-    opti.solver(
-        "ipopt",
-        {"expand": EXPAND, "print_time": False},
-        {
-            "max_iter": cfg.max_iter,
-            "tol": cfg.tol,
-            "constr_viol_tol": cfg.constr_viol_tol,
-            "acceptable_tol": cfg.acceptable_tol,
-            "acceptable_iter": cfg.acceptable_iter,
-            "acceptable_constr_viol_tol": cfg.constr_viol_tol,
-            "print_level": cfg.print_level,
-            "sb": "yes",
-            "mu_strategy": "adaptive",
-        },
-    )
-    tic = time.perf_counter()
-    try:
-        opti.solve()
-        value = opti.value
-    except RuntimeError as error:
-        if "return_status" not in opti.stats():
-            raise SolveError(f"[{label}] IPOPT stopped: {error}", problem) from error
-        value = opti.debug.value
-    elapsed = time.perf_counter() - tic
-    stats = opti.stats()
-    report = SolverReport(
-        status=str(stats.get("return_status", "unknown")),
-        iterations=int(stats.get("iter_count", -1)),
-        objective=float(value(opti.f)),
-        max_constraint_violation=max_violation(opti, value),
-        solve_time=elapsed,
-    )
-    opti.callback()
-    print(
-        f"  [{label}] {report.status}: {report.iterations} iterations, "
-        f"{report.solve_time:.1f} s, max violation {report.max_constraint_violation:.2e}",
-        flush=True,
-    )
-    return extract_solution(problem, value, report)
+    """Construct the solver of ``problem`` and solve it from ``guess``
+    (:func:`prepare_problem` then :func:`solve_prepared`)."""
+    return solve_prepared(prepare_problem(problem, label, config), knots, guess, q_start, q_end)
 
 
 def extract_solution(

@@ -17,7 +17,7 @@ from trajopt.collision_spheres import COLLISION_SPHERES, contact_balls
 from trajopt.collocation import build_transition_problem
 from trajopt.collocation_config import CollocationConfig
 from trajopt.knot_functions import CONTACTS, KnotFunctions
-from trajopt.pipeline import PipelineConfig, solve_down, solve_up, time_reversed, up_phases
+from trajopt.pipeline import PipelineConfig, solve_transitions, time_reversed, up_phases
 from trajopt.scene import ManwayScene
 from trajopt.solution import TransitionSolution
 from trajopt.solve import max_violation, set_guess
@@ -39,9 +39,9 @@ def solutions(robot: RobotModel) -> dict[str, TransitionSolution]:
     knots = KnotFunctions(robot)
     specs = transition_specs()
     config = PipelineConfig(RESOLUTION)
-    _, down = solve_down(robot, knots, ManwayScene(), specs["down"], config)
-    up = solve_up(robot, knots, ManwayScene(), specs["up"], down, config)
-    return {"down": down, "up": up}
+    found = solve_transitions(robot, knots, ManwayScene(), specs, config)
+    assert found.up is not None
+    return {"down": found.down, "up": found.up}
 
 
 @pytest.fixture(params=["down", "up"])
@@ -222,7 +222,12 @@ def test_down_played_backwards_is_a_feasible_point_of_up(
     spec = transition_specs()["up"]
     down = solutions["down"]
     problem = build_transition_problem(
-        robot, knots, up_phases(spec, down), ManwayScene(), CollocationConfig(), spec.end_mode
+        robot,
+        knots,
+        up_phases(spec, down.phases),
+        ManwayScene(),
+        CollocationConfig(),
+        spec.end_mode,
     )
     opti = problem.opti
     opti.set_value(problem.q_start, down.q[-1])

@@ -1,0 +1,79 @@
+"""Stages built in a child process: the same iterates as in this process, clear errors."""
+
+from __future__ import annotations
+
+import os
+import signal
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from models import RobotModel
+from trajopt.collocation_config import CollocationConfig
+from trajopt.exceptions import TrajoptError
+from trajopt.guess import constant_guess
+from trajopt.knot_functions import KnotFunctions
+from trajopt.scene import ManwayScene
+from trajopt.solve import SolverConfig
+from trajopt.stage_worker import BackgroundStage, LocalStage, StageSpec
+from trajopt.transitions import coarse, ready_configuration, transition_specs
+
+
+@pytest.fixture(scope="module")
+def spec() -> StageSpec:
+    """The first two phases of *down* (reach, load the wheel) at 4 intervals, rough cover,
+    a few IPOPT iterations: small enough to build in seconds."""
+    down = transition_specs(n_phases=2)["down"]
+    return StageSpec(
+        phases=coarse(down.phases, 0.5),
+        scene=ManwayScene(),
+        collocation=CollocationConfig().rough(),
+        end_mode=down.end_mode,
+        label="test stage",
+        solver=replace(SolverConfig(), max_iter=8, print_every=0),
+    )
+
+
+def _start(robot: RobotModel, knots: KnotFunctions, spec: StageSpec):
+    q = ready_configuration(robot, ManwayScene())
+    return constant_guess(knots, spec.phases, q), q
+
+
+def test_a_background_stage_gives_the_iterates_of_a_local_one(
+    robot: RobotModel, knots: KnotFunctions, spec: StageSpec
+) -> None:
+    guess, q = _start(robot, knots, spec)
+    with BackgroundStage(spec) as stage:
+        remote = stage.solve(guess, q)
+    with LocalStage(robot, knots, spec) as stage:
+        local = stage.solve(guess, q)
+    assert remote.report.iterations == local.report.iterations == 8
+    assert remote.report.objective == local.report.objective
+    for name in ("q", "v", "tau", "forces", "t"):
+        np.testing.assert_array_equal(getattr(remote, name), getattr(local, name), err_msg=name)
+
+
+def test_an_error_in_the_child_names_the_stage(
+    robot: RobotModel, knots: KnotFunctions, spec: StageSpec
+) -> None:
+    guess, q = _start(robot, knots, spec)
+    with BackgroundStage(spec) as stage, pytest.raises(TrajoptError, match=r"\[test stage\]"):
+        stage.solve(replace(guess, q=guess.q[:, :5]), q)  # q of the wrong width
+
+
+def test_a_dead_child_is_reported_with_its_exit_code(
+    robot: RobotModel, knots: KnotFunctions, spec: StageSpec
+) -> None:
+    guess, q = _start(robot, knots, spec)
+    with BackgroundStage(spec) as stage:
+        assert stage.pid is not None
+        os.kill(stage.pid, signal.SIGKILL)
+        with pytest.raises(TrajoptError, match=r"\[test stage\] .*died \(exit code -9\)"):
+            stage.solve(guess, q)
+
+
+def test_closing_an_unused_stage_ends_its_child(spec: StageSpec) -> None:
+    stage = BackgroundStage(spec)
+    stage.close()
+    assert not stage.running
