@@ -12,10 +12,11 @@ backwards, so that seed is a feasible point of *up* and close to its optimum: IP
 needs a few dozen iterations (most of the time is building the NLP).
 
 Building a collocation NLP's solver takes 15-30 s of one core and needs only the schedule,
-so with ``PipelineConfig.background`` each collocation stage is built in a child process
-while the stage before it solves (:mod:`trajopt.stage_worker`): the rough stage while the
-keyframes solve, the fine stage while the rough one solves, *up* while *down*'s fine
-stage solves. The iterates are those of the one-process pipeline to the last bit.
+so with ``PipelineConfig.background`` each collocation stage of *down* is built in a
+child process while the stage before it solves (:mod:`trajopt.stage_worker`): the rough
+stage while the keyframes solve, the fine stage while the rough one solves. The iterates
+are those of the one-process pipeline to the last bit. *up* is built after *down*: built
+while *down*'s fine stage solved, it slowed that stage by a quarter (both memory-bound).
 """
 
 from __future__ import annotations
@@ -66,8 +67,8 @@ class Transitions:
         down: *down*; its report counts the iterations of both collocation stages and,
             as ``solve_time``, the wall time [s] of the whole *down* pipeline (keyframes,
             both stages and their builds).
-        up: *up* (None if not asked for); its ``solve_time`` [s] is its own NLP's build
-            plus its IPOPT run (the build overlaps *down* when built in the background).
+        up: *up* (None if not asked for); its ``solve_time`` [s] is its NLP's build plus
+            its IPOPT run.
     """
 
     keyframes: TransitionSolution
@@ -181,7 +182,7 @@ def solve_transitions(
     )
     down = replace(fine, report=report)
     up = None
-    if with_up:  # built here, after down: overlapped with down's fine stage, both slowed
+    if with_up:  # built after down (see the module docstring)
         up_spec = stage("up", up_phases(specs["up"], phases), config.collocation)
         with start_stage(robot, knots, up_spec, background=False) as up_stage:
             up = up_stage.solve(time_reversed(down.knots), down.q[-1].copy(), down.q[0].copy())
