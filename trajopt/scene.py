@@ -93,9 +93,11 @@ class ManwayScene:
         to_world = column.transform_manway_to_world(tray)
         yaw = math.atan2(to_world[1, 0], to_world[0, 0]) + YAW_TRANSITION_TO_MANWAY
         c, s = math.cos(yaw), math.sin(yaw)
+        rotation = np.array([[c, -s], [s, c]])  # transition-frame xy -> world xy
+        origin = to_world[:2, 3]
         for x in (self.lower_plate_solid_from, self.lower_plate_solid_to):
             for y in (-self.hole_length / 2, self.hole_length / 2):
-                world = to_world[:2, 3] + np.array([c * x - s * y, s * x + c * y])
+                world = origin + rotation @ np.array([x, y])
                 if np.hypot(*world) > column.tray_radius:
                     raise TrajoptError(
                         f"{column.source}: the landing region's corner (x, y) = ({x:.3f}, "
@@ -103,8 +105,7 @@ class ManwayScene:
                         f"tray {tray + 1} (radius {column.tray_radius:.3f} m)"
                     )
         for corner in column.manway_vertices_in_world(tray + 1):
-            d = corner - to_world[:2, 3]
-            x = c * d[0] + s * d[1]
+            x = (rotation.T @ (corner - origin))[0]
             if x > self.lower_plate_solid_from:
                 raise TrajoptError(
                     f"{column.source}: the manway of tray {tray + 1} reaches x = {x:.3f} m in "

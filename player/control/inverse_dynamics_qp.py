@@ -324,7 +324,7 @@ class InverseDynamicsQP:
                 iteration cap; the error carries a copy of the problem.
         """
         p, tau = self.problem, self.solution.tau
-        factor, minimiser, info = lapack.dposv(p.H, p.g)
+        _, minimiser, info = lapack.dposv(p.H, p.g)
         if info != 0:
             self._raise_singular("H")
         np.negative(minimiser, out=tau)

@@ -127,6 +127,12 @@ def test_lower_manway_in_landing_region_is_refused() -> None:
         ManwayScene.from_column(bad).check_column(bad, 0)
 
 
+def test_landing_region_beyond_the_lower_tray_is_refused() -> None:
+    small = dataclasses.replace(default_column(), tray_radius=0.75)  # 0.889 m by default
+    with pytest.raises(TrajoptError, match=r"corner .* lies outside tray 1 \(radius 0.750 m\)"):
+        ManwayScene.from_column(small).check_column(small, 0)
+
+
 def test_phase_validation_names_the_problem() -> None:
     with pytest.raises(ScheduleError, match="unknown foot"):
         Phase("p", {"XX_foot": "upper"}, True)
