@@ -54,7 +54,11 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out) if args.out else library.DATA_DIR
     config = PipelineConfig(resolution=COARSE_RESOLUTION if args.coarse else 1.0)
     tic = time.perf_counter()
-    rows, _ = build_library(column, out, only=args.only, config=config)
+    try:
+        rows, _ = build_library(column, out, only=args.only, config=config)
+    except KeyboardInterrupt:  # the stages' child processes end with the context managers
+        print("interrupted: no library file written", file=sys.stderr)
+        return 130
     print(format_table(rows))
     print(f"total {time.perf_counter() - tic:.1f} s")
     return 0 if all(r.written for r in rows) else 1

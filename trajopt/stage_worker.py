@@ -179,7 +179,7 @@ class BackgroundStage(Stage):
         if self._process.is_alive():
             with contextlib.suppress(BrokenPipeError, OSError):  # it may have just ended
                 self._connection.send(None)
-            self._process.join(timeout=2.0)
+            self._process.join(timeout=0.5)
         if self._process.is_alive():
             self._process.terminate()
             self._process.join()
