@@ -82,16 +82,17 @@ def bound_violation(g: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) -> float:
 class _Progress(cs.Callback):
     """IPOPT's iteration callback: a progress line every ``print_every`` iterations.
 
-    ``lbg``, ``ubg`` and ``label`` are set before each solve (the bounds hold parameters).
+    ``lbg`` and ``ubg`` are set before each solve (the bounds hold parameters).
     """
 
-    def __init__(self, nx: int, ng: int, np_: int, print_every: int) -> None:
+    def __init__(self, nx: int, ng: int, np_: int, print_every: int, label: str) -> None:
         cs.Callback.__init__(self)
         self._sizes = {"x": nx, "f": 1, "g": ng, "lam_x": nx, "lam_g": ng, "lam_p": np_}
+        self._f, self._g = cs.nlpsol_out().index("f"), cs.nlpsol_out().index("g")
         self.print_every = print_every
         self.lbg = np.zeros(ng)
         self.ubg = np.zeros(ng)
-        self.label = ""
+        self.label = label
         self.iteration = 0
         self.construct("progress", {})
 
@@ -112,8 +113,8 @@ class _Progress(cs.Callback):
 
     def eval(self, arg: Sequence[cs.DM]) -> list[int]:
         if self.print_every and self.iteration % self.print_every == 0:
-            g = np.asarray(arg[cs.nlpsol_out().index("g")]).ravel()
-            objective = float(arg[cs.nlpsol_out().index("f")])
+            g = np.asarray(arg[self._g]).ravel()
+            objective = float(arg[self._f])
             print(
                 f"  [{self.label}] iter {self.iteration:4d}  objective {objective:12.6g}  "
                 f"infeasibility {bound_violation(g, self.lbg, self.ubg):9.3e}",
@@ -150,7 +151,7 @@ def prepare_problem(
     cfg = config or SolverConfig()
     opti = problem.opti
     tic = time.perf_counter()
-    progress = _Progress(opti.nx, opti.ng, opti.np, cfg.print_every)
+    progress = _Progress(opti.nx, opti.ng, opti.np, cfg.print_every, label)
     solver = cs.nlpsol(
         "transition",
         "ipopt",
@@ -198,8 +199,7 @@ def solve_prepared(
     p = np.asarray(opti.debug.value(opti.p, at_guess)).ravel()
     lbg = np.asarray(opti.debug.value(opti.lbg, at_guess)).ravel()
     ubg = np.asarray(opti.debug.value(opti.ubg, at_guess)).ravel()
-    prepared.progress.lbg, prepared.progress.ubg = lbg, ubg
-    prepared.progress.label, prepared.progress.iteration = label, 0
+    prepared.progress.lbg, prepared.progress.ubg, prepared.progress.iteration = lbg, ubg, 0
     tic = time.perf_counter()
     try:
         result = prepared.solver(x0=opti.debug.value(opti.x, at_guess), p=p, lbg=lbg, ubg=ubg)
