@@ -17,6 +17,12 @@ child process while the stage before it solves (:mod:`trajopt.stage_worker`): th
 stage while the keyframes solve, the fine stage while the rough one solves. The iterates
 are those of the one-process pipeline to the last bit. *up* is built after *down*: built
 while *down*'s fine stage solved, it slowed that stage by a quarter (both memory-bound).
+
+Each collocation stage caps IPOPT's barrier parameter (``rough_mu_max``, ``fine_mu_max``):
+with IPOPT's adaptive default the barrier rose to 1e-0.4 .. 1e2.8 a few iterations in,
+the multipliers of the clearance rows grew to ~1e6 and most iterations needed ~1e5 of
+Hessian regularisation (several factorisations each): *down* took 442 iterations, with
+the caps 225 (the fine stage from 183 to 69, to a lower objective).
 """
 
 from __future__ import annotations
@@ -50,12 +56,21 @@ class PipelineConfig:
         solver: IPOPT options.
         background: build each collocation stage's NLP in a child process while the
             stage before it solves (uses a second core; same result).
+        rough_mu_max: [-] IPOPT's ``mu_max`` in the rough-cover stage (from the
+            keyframes): 156 iterations instead of 259 with IPOPT's default 1e5, the same
+            optimum (0.03 and 0.3 gave 135 and 140 from other keyframes: the count is
+            that noisy, the gain is not).
+        fine_mu_max: [-] ``mu_max`` in the fine-cover stage and in *up* (both start
+            from a nearly optimal point): 69 iterations instead of 183, and a lower
+            objective (4.757 vs 4.857); 1e-4 and 1e-2 gave 73 and 108.
     """
 
     resolution: float = 1.0
     collocation: CollocationConfig = field(default_factory=CollocationConfig)
     solver: SolverConfig = field(default_factory=SolverConfig)
     background: bool = True
+    rough_mu_max: float = 0.1
+    fine_mu_max: float = 1e-3
 
 
 @dataclass(frozen=True, slots=True)
@@ -157,7 +172,9 @@ def solve_transitions(
     def stage(name: str, schedule: tuple[Phase, ...], collocation: CollocationConfig) -> StageSpec:
         label = f"{name}: collocation, {collocation.cover} cover"
         end_mode = specs[name].end_mode
-        return StageSpec(schedule, scene, collocation, end_mode, label, config.solver)
+        mu_max = config.rough_mu_max if collocation.cover == "rough" else config.fine_mu_max
+        solver = replace(config.solver, mu_max=mu_max)
+        return StageSpec(schedule, scene, collocation, end_mode, label, solver)
 
     rough_spec = stage("down", phases, config.collocation.rough())
     fine_spec = stage("down", phases, config.collocation)

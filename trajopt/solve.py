@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import os
+import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -34,6 +38,11 @@ class SolverConfig:
         acceptable_iter: [-] see ``acceptable_tol``.
         print_every: [-] print a progress line every this many iterations (0: never).
         print_level: [-] IPOPT's own output level (0: silent, 5: one line per iteration).
+        mu_max: [-] cap on the barrier parameter of IPOPT's adaptive mu strategy. With
+            IPOPT's 1e5 the collocation stages raised mu to 1e-0.4 .. 1e2.8 after a few
+            iterations, their multipliers grew to ~1e6 and the Hessian needed ~1e5 of
+            regularisation; a cap keeps the barrier near the warm start
+            (:class:`trajopt.pipeline.PipelineConfig` sets it per stage).
     """
 
     max_iter: int = 1500
@@ -43,6 +52,7 @@ class SolverConfig:
     acceptable_iter: int = 10
     print_level: int = 0
     print_every: int = 10
+    mu_max: float = 1e5
 
 
 def set_guess(problem: TransitionProblem, knots: KnotFunctions, guess: TransitionGuess) -> None:
@@ -144,6 +154,27 @@ class PreparedProblem:
     build_time: float
 
 
+# glibc's mallopt parameters, and the values set: allocations below 1 GiB come from the
+# heap, and up to 2 GiB of freed heap stays mapped. MUMPS's factor workspace and CasADi's
+# work vectors are then reused, not mapped and zero-filled anew at each factorisation or
+# evaluation (measured: the fine stage's IPOPT run 5-8 % faster, *down* ~4 s).
+M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3
+MALLOC_SETTINGS = {M_MMAP_THRESHOLD: 1 << 30, M_TRIM_THRESHOLD: (1 << 31) - 1}  # [B]
+
+
+def _tune_process() -> None:
+    """Settings of this process that IPOPT's speed depends on (idempotent)."""
+    # CasADi loads IPOPT's OpenBLAS with its first solver and reads this then. MUMPS's
+    # fronts are too small for two BLAS threads to pay: they spun in the kernel (2/3 of
+    # the CPU time was "sys") and competed with the next stage built on the other core.
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    if sys.platform == "linux":
+        with contextlib.suppress(OSError, AttributeError):  # not glibc: keep its defaults
+            libc = ctypes.CDLL("libc.so.6")
+            for parameter, value in MALLOC_SETTINGS.items():
+                libc.mallopt(parameter, value)
+
+
 def prepare_problem(
     problem: TransitionProblem, label: str = "", config: SolverConfig | None = None
 ) -> PreparedProblem:
@@ -151,6 +182,7 @@ def prepare_problem(
     cfg = config or SolverConfig()
     opti = problem.opti
     tic = time.perf_counter()
+    _tune_process()
     progress = _Progress(opti.nx, opti.ng, opti.np, cfg.print_every, label)
     solver = cs.nlpsol(
         "transition",
@@ -170,6 +202,7 @@ def prepare_problem(
                 "print_level": cfg.print_level,
                 "sb": "yes",
                 "mu_strategy": "adaptive",
+                "mu_max": cfg.mu_max,
             },
         },
     )
