@@ -109,13 +109,11 @@ class KnotFunctions:
         ).expand()
 
         boxes = upper_plate_boxes(geometry, far_wall)
-        # The clearances of a cover share each body's kinematics: merging common
-        # subexpressions takes the fine cover's from 13270 to 5974 instructions and halves
-        # the time to differentiate and evaluate the fine NLP (built in ~25 s, not ~55 s);
-        # merged, the rough stage builds in 12 s instead of 17.5 s (the keyframes in 1.9 s
-        # instead of 2.5 s). Before IPOPT's barrier was capped
-        # (:class:`trajopt.pipeline.PipelineConfig`) the rough stage once ended locally
-        # infeasible with it merged; with the cap it converges to the same optimum.
+        # The fine cover's clearances share each body's kinematics: merging common
+        # subexpressions takes them from 13270 to 5974 instructions and halves the time
+        # to differentiate and evaluate the fine NLP (measured: built in ~30 s, not ~55 s).
+        # The rough cover is left unmerged: with it merged too, the rough stage once ended
+        # locally infeasible from the keyframes (those stages are sensitive to rounding).
         self.collisions: dict[str, cs.Function] = {}
         for cover, spheres in COVERS.items():
             rows = []
@@ -132,7 +130,7 @@ class KnotFunctions:
                 [cs.vertcat(*rows)],
                 ["q", "geometry", "margin", "far_wall"],
                 ["clearance"],
-                {"cse": True},
+                {"cse": cover == "fine"},
             )
         self.collision = self.collisions["fine"]
 

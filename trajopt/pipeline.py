@@ -21,9 +21,8 @@ while *down*'s fine stage solved, it slowed that stage by a quarter (both memory
 Each collocation stage caps IPOPT's barrier parameter (``rough_mu_max``, ``fine_mu_max``):
 with IPOPT's adaptive default the barrier rose to 1e-0.4 .. 1e2.8 a few iterations in,
 the multipliers of the clearance rows grew to ~1e6 and most iterations needed ~1e5 of
-Hessian regularisation (several factorisations each): *down* took 442 iterations (259
-rough + 183 fine), with the caps 225 (156 + 69) from the same keyframes, to a lower
-objective (4.757 vs 4.857); the library's current build takes 208 (129 + 79).
+Hessian regularisation (several factorisations each): *down* took 442 iterations, with
+the caps 225 (the fine stage from 183 to 69, to a lower objective).
 """
 
 from __future__ import annotations
@@ -62,8 +61,8 @@ class PipelineConfig:
             optimum (0.03 and 0.3 gave 135 and 140 from other keyframes: the count is
             that noisy, the gain is not).
         fine_mu_max: [-] ``mu_max`` in the fine-cover stage and in *up* (both start
-            from a nearly optimal point): 69 iterations instead of 183 from the same
-            rough solution; 1e-4 and 1e-2 gave 73 and 108.
+            from a nearly optimal point): 69 iterations instead of 183, and a lower
+            objective (4.757 vs 4.857); 1e-4 and 1e-2 gave 73 and 108.
     """
 
     resolution: float = 1.0
