@@ -114,6 +114,9 @@ class KnotFunctions:
         # to differentiate and evaluate the fine NLP (measured: built in ~30 s, not ~55 s).
         # The rough cover is left unmerged: with it merged too, the rough stage once ended
         # locally infeasible from the keyframes (those stages are sensitive to rounding).
+        # Retried with IPOPT's barrier capped: at the library's resolution the rough stage
+        # built in 12 s instead of 17.5 s and *down* took 54-55 s instead of 57-64 s, but
+        # at the tests' 3/4 resolution the rough stage wandered for over 490 iterations.
         self.collisions: dict[str, cs.Function] = {}
         for cover, spheres in COVERS.items():
             rows = []
