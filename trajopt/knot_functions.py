@@ -109,14 +109,13 @@ class KnotFunctions:
         ).expand()
 
         boxes = upper_plate_boxes(geometry, far_wall)
-        # The fine cover's clearances share each body's kinematics: merging common
-        # subexpressions takes them from 13270 to 5974 instructions and halves the time
-        # to differentiate and evaluate the fine NLP (measured: built in ~30 s, not ~55 s).
-        # The rough cover is left unmerged: with it merged too, the rough stage once ended
-        # locally infeasible from the keyframes (those stages are sensitive to rounding).
-        # Retried with IPOPT's barrier capped: at the library's resolution the rough stage
-        # built in 12 s instead of 17.5 s and *down* took 54-55 s instead of 57-64 s, but
-        # at the tests' 3/4 resolution the rough stage wandered for over 490 iterations.
+        # Each cover's clearances share each body's kinematics: merging common
+        # subexpressions takes the fine cover from 13270 to 5974 instructions and halves
+        # the time to differentiate and evaluate its NLP (built in ~25 s, not ~55 s); the
+        # rough stage builds in 11-14.5 s instead of 17.5 s. Merged, the rough stage is
+        # robust with its barrier capped at 0.03 (PipelineConfig.rough_mu_max): at 0.1 (and
+        # MUMPS's default pivot tolerance) it wandered for over 490 iterations at the
+        # tests' 3/4 resolution.
         self.collisions: dict[str, cs.Function] = {}
         for cover, spheres in COVERS.items():
             rows = []
@@ -133,7 +132,7 @@ class KnotFunctions:
                 [cs.vertcat(*rows)],
                 ["q", "geometry", "margin", "far_wall"],
                 ["clearance"],
-                {"cse": cover == "fine"},
+                {"cse": True},
             )
         self.collision = self.collisions["fine"]
 

@@ -15,14 +15,15 @@ Building a collocation NLP's solver takes 15-30 s of one core and needs only the
 so with ``PipelineConfig.background`` each collocation stage of *down* is built in a
 child process while the stage before it solves (:mod:`trajopt.stage_worker`): the rough
 stage while the keyframes solve, the fine stage while the rough one solves. The iterates
-are those of the one-process pipeline to the last bit. *up* is built after *down*: built
+are those of the one-process pipeline (to rounding). *up* is built after *down*: built
 while *down*'s fine stage solved, it slowed that stage by a quarter (both memory-bound).
 
 Each collocation stage caps IPOPT's barrier parameter (``rough_mu_max``, ``fine_mu_max``):
 with IPOPT's adaptive default the barrier rose to 1e-0.4 .. 1e2.8 a few iterations in,
 the multipliers of the clearance rows grew to ~1e6 and most iterations needed ~1e5 of
 Hessian regularisation (several factorisations each): *down* took 442 iterations, with
-the caps 225 (the fine stage from 183 to 69, to a lower objective).
+the caps 225 (the fine stage from 183 to 69, to a lower objective), and 213 with both
+collision covers' subexpressions merged (:class:`trajopt.knot_functions.KnotFunctions`).
 """
 
 from __future__ import annotations
@@ -57,9 +58,11 @@ class PipelineConfig:
         background: build each collocation stage's NLP in a child process while the
             stage before it solves (uses a second core; same result).
         rough_mu_max: [-] IPOPT's ``mu_max`` in the rough-cover stage (from the
-            keyframes): 156 iterations instead of 259 with IPOPT's default 1e5, the same
-            optimum (0.03 and 0.3 gave 135 and 140 from other keyframes: the count is
-            that noisy, the gain is not).
+            keyframes). Measured at full resolution (*down*'s iterations, rough + fine,
+            and wall time): 0.02 -> 241 (53.0 s), 0.03 -> 213 (50.8-54.5 s), 0.05 -> 235
+            (50.6 s), 0.1 -> 266 (54.6 s), IPOPT's default 1e5 -> 442; at the tests' 3/4
+            resolution 0.03 converged (212 + 95) where 0.1 (with MUMPS's default pivot
+            tolerance) wandered for over 490.
         fine_mu_max: [-] ``mu_max`` in the fine-cover stage and in *up* (both start
             from a nearly optimal point): 69 iterations instead of 183, and a lower
             objective (4.757 vs 4.857); 1e-4 and 1e-2 gave 73 and 108.
@@ -69,7 +72,7 @@ class PipelineConfig:
     collocation: CollocationConfig = field(default_factory=CollocationConfig)
     solver: SolverConfig = field(default_factory=SolverConfig)
     background: bool = True
-    rough_mu_max: float = 0.1
+    rough_mu_max: float = 0.03
     fine_mu_max: float = 1e-3
 
 

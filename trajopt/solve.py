@@ -43,6 +43,14 @@ class SolverConfig:
             iterations, their multipliers grew to ~1e6 and the Hessian needed ~1e5 of
             regularisation; a cap keeps the barrier near the warm start
             (:class:`trajopt.pipeline.PipelineConfig` sets it per stage).
+        mumps_pivtol: [-] MUMPS's relative pivot threshold (IPOPT's default 1e-6; IPOPT
+            raises it, up to 0.1, when a factorisation is inaccurate). With 1e-8 the
+            rough stage's linear algebra took 124 instead of 137 ms per iteration, and
+            *down* went through fewer iterations (213 instead of 250 with the merged
+            rough cover, 50.8-55.2 s instead of 69.2 s). The price: the last bits of an
+            iterate depend on the process's state, likely its heap layout (a stage
+            solved in a fresh process and one solved after the test suite differed by
+            1e-9); a rebuild of the library in fresh processes is still bit-identical.
     """
 
     max_iter: int = 1500
@@ -53,6 +61,7 @@ class SolverConfig:
     print_level: int = 0
     print_every: int = 10
     mu_max: float = 1e5
+    mumps_pivtol: float = 1e-8
 
 
 def set_guess(problem: TransitionProblem, knots: KnotFunctions, guess: TransitionGuess) -> None:
@@ -203,6 +212,7 @@ def prepare_problem(
                 "sb": "yes",
                 "mu_strategy": "adaptive",
                 "mu_max": cfg.mu_max,
+                "mumps_pivtol": cfg.mumps_pivtol,
             },
         },
     )

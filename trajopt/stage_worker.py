@@ -8,7 +8,8 @@ created and solves it there when :meth:`Stage.solve` sends the guess: the soluti
 comes back by pipe (the solver itself cannot be moved: serialised it is ~0.9 GB). The
 child rebuilds the robot model and its CasADi functions (the one robot, ~2 s) and runs
 exactly the code of :class:`LocalStage`, which builds in this process when asked to
-solve, so both give the same iterates to the last bit.
+solve, so both give the same iterates (to the last bit in a fresh process; to rounding
+in one that ran other work before, see :class:`trajopt.solve.SolverConfig`).
 
 The child is started with ``spawn`` (a fresh interpreter: forking a process that may
 hold threads is unsafe); it prints its progress lines to the same terminal.

@@ -18,8 +18,8 @@ pose is the last knot of the file. *up* is the reverse climb: it starts exactly 
 of *down* and ends exactly at the start of *down* (but for the free wheel angle).
 In the committed library (``library.load(name).metadata.notes`` has them), *down* starts
 with the base at (-0.322, 0, 0.223) m of the transition frame, level, and ends at
-(0.128, 0, -0.308) m, level, standing on the lower plate with the wheel on it ahead; each
-takes 11.1 s.
+(0.128, 0, -0.307) m, level, standing on the lower plate with the wheel on it ahead; each
+takes 11.0 s.
 
 Phases of *down* (F = front feet, R = rear feet, W = wheel):
 

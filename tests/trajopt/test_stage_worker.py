@@ -43,15 +43,21 @@ def _start(robot: RobotModel, knots: KnotFunctions, spec: StageSpec):
 def test_a_background_stage_gives_the_iterates_of_a_local_one(
     robot: RobotModel, knots: KnotFunctions, spec: StageSpec
 ) -> None:
+    """The same iterates, to rounding: with MUMPS's pivot threshold at 1e-8 the last bits
+    depend on the process's state, likely its heap (in a fresh process they were
+    identical; after the rest of the suite the objective differed by 6e-9 after 8
+    iterations)."""
     guess, q = _start(robot, knots, spec)
     with BackgroundStage(spec) as stage:
         remote = stage.solve(guess, q)
     with LocalStage(robot, knots, spec) as stage:
         local = stage.solve(guess, q)
     assert remote.report.iterations == local.report.iterations == 8
-    assert remote.report.objective == local.report.objective
+    assert remote.report.objective == pytest.approx(local.report.objective, rel=1e-7)
     for name in ("q", "v", "tau", "forces", "t"):
-        np.testing.assert_array_equal(getattr(remote, name), getattr(local, name), err_msg=name)
+        np.testing.assert_allclose(
+            getattr(remote, name), getattr(local, name), rtol=1e-6, atol=1e-8, err_msg=name
+        )
 
 
 def test_an_error_in_the_child_names_the_stage(
