@@ -102,7 +102,12 @@ class PhaseVariables:
 
 @dataclass
 class TransitionProblem:
-    """A built NLP: set parameters and an initial guess, then :func:`solve_problem`."""
+    """A built NLP: set parameters and an initial guess, then :func:`solve_problem`.
+
+    ``clearance_rows`` is the range ``[first, last)`` of the constraint rows that keep the
+    collision spheres clear (in the order of :func:`required_entries`), ``far_wall`` [m]
+    the height of the far wall they were built with.
+    """
 
     opti: cs.Opti
     phases: tuple[Phase, ...]
@@ -117,6 +122,8 @@ class TransitionProblem:
     weight: float
     config: CollocationConfig
     stance_points: dict[tuple[str, int], cs.MX] = field(default_factory=dict)
+    clearance_rows: tuple[int, int] = (0, 0)
+    far_wall: float = 0.0
 
     @property
     def n_knots(self) -> int:
@@ -314,12 +321,14 @@ def build_transition_problem(
     # ------------------------------------------------------------------------- collisions
     wall = 0.0 if static else cfg.far_wall_height
     collision = knots.collisions[cfg.cover]
+    first_clearance_row = opti.ng
     for (j, k), entries in required_entries(phases, cfg, static).items():
         q_check = (
             Q[:, j] if k == 0 else interpolate(Q[:, j], Q[:, j + 1], k / (cfg.collision_checks + 1))
         )
         clearance = cs.vec(collision(q_check, geometry, cfg.collision_margin, wall))
         opti.subject_to(clearance[entries] >= 0)
+    problem.clearance_rows, problem.far_wall = (first_clearance_row, opti.ng), wall
     for j in range(n_knots):
         if static and j > 0:
             opti.subject_to(cs.sumsqr(Q[3:7, j]) == 1)

@@ -24,6 +24,16 @@ the multipliers of the clearance rows grew to ~1e6 and most iterations needed ~1
 Hessian regularisation (several factorisations each): *down* took 442 iterations, with
 the caps 225 (the fine stage from 183 to 69, to a lower objective), and 213 with both
 collision covers' subexpressions merged (:class:`trajopt.knot_functions.KnotFunctions`).
+
+The fine-cover stages (*down*'s second, *up*) get the block Lagrangian Hessian of
+:mod:`trajopt.hessian`: the same matrix, generated in 6 instead of 16 s, so the fine
+stage builds in 12.5-16 s instead of 23.6-26 s (it had become as long as the keyframes,
+the rough build and the rough solve together) and *up* takes ~18 s instead of ~27 s. From
+four different rough solutions the fine stage took 70, 71, 72 and 95 iterations (75, 73,
+82, 95 with CasADi's Hessian). The keyframes and the rough stage keep CasADi's Hessian:
+their iteration paths change with the last bits of the Hessian (with the blocks, the
+keyframes ended Infeasible_Problem_Detected, and the rough stage wandered at two of four
+barrier caps).
 """
 
 from __future__ import annotations
@@ -176,7 +186,8 @@ def solve_transitions(
         label = f"{name}: collocation, {collocation.cover} cover"
         end_mode = specs[name].end_mode
         mu_max = config.rough_mu_max if collocation.cover == "rough" else config.fine_mu_max
-        solver = replace(config.solver, mu_max=mu_max)
+        fine = collocation.cover == "fine"
+        solver = replace(config.solver, mu_max=mu_max, block_hessian=fine)
         return StageSpec(schedule, scene, collocation, end_mode, label, solver)
 
     rough_spec = stage("down", phases, config.collocation.rough())

@@ -16,6 +16,7 @@ import numpy as np
 from library.metadata import SolverReport
 from trajopt.collocation import TransitionProblem, stance_of_key
 from trajopt.exceptions import SolveError
+from trajopt.hessian import lagrangian_hessian
 from trajopt.knot_functions import CONTACTS, KnotFunctions
 from trajopt.solution import TransitionGuess, TransitionSolution, global_knot_arrays
 
@@ -51,6 +52,12 @@ class SolverConfig:
             iterate depend on the process's state, likely its heap layout (a stage
             solved in a fresh process and one solved after the test suite differed by
             1e-9); a rebuild of the library in fresh processes is still bit-identical.
+        block_hessian: [-] give IPOPT the Lagrangian Hessian of
+            :func:`trajopt.hessian.lagrangian_hessian` (the clearance rows' curvature
+            from one block per check point) instead of CasADi's Hessian of the whole
+            graph: the same matrix, generated in a third of the time, but rounded
+            differently. :class:`trajopt.pipeline.PipelineConfig` turns it on for the
+            fine-cover stages only (see there).
     """
 
     max_iter: int = 1500
@@ -62,6 +69,7 @@ class SolverConfig:
     print_every: int = 10
     mu_max: float = 1e5
     mumps_pivtol: float = 1e-8
+    block_hessian: bool = False
 
 
 def set_guess(problem: TransitionProblem, knots: KnotFunctions, guess: TransitionGuess) -> None:
@@ -185,7 +193,10 @@ def _tune_process() -> None:
 
 
 def prepare_problem(
-    problem: TransitionProblem, label: str = "", config: SolverConfig | None = None
+    problem: TransitionProblem,
+    knots: KnotFunctions,
+    label: str = "",
+    config: SolverConfig | None = None,
 ) -> PreparedProblem:
     """Construct the IPOPT solver of ``problem`` (takes most of a small solve's time)."""
     cfg = config or SolverConfig()
@@ -193,6 +204,7 @@ def prepare_problem(
     tic = time.perf_counter()
     _tune_process()
     progress = _Progress(opti.nx, opti.ng, opti.np, cfg.print_every, label)
+    derivatives = {"hess_lag": lagrangian_hessian(problem, knots)} if cfg.block_hessian else {}
     solver = cs.nlpsol(
         "transition",
         "ipopt",
@@ -201,6 +213,7 @@ def prepare_problem(
             "expand": EXPAND,
             "print_time": False,
             "iteration_callback": progress,
+            **derivatives,
             "ipopt": {
                 "max_iter": cfg.max_iter,
                 "tol": cfg.tol,
@@ -286,7 +299,8 @@ def solve_problem(
 ) -> TransitionSolution:
     """Construct the solver of ``problem`` and solve it from ``guess``
     (:func:`prepare_problem` then :func:`solve_prepared`)."""
-    return solve_prepared(prepare_problem(problem, label, config), knots, guess, q_start, q_end)
+    prepared = prepare_problem(problem, knots, label, config)
+    return solve_prepared(prepared, knots, guess, q_start, q_end)
 
 
 def extract_solution(

@@ -63,7 +63,7 @@ def prepare_stage(robot: RobotModel, knots: KnotFunctions, spec: StageSpec) -> P
     problem = build_transition_problem(
         robot, knots, spec.phases, spec.scene, spec.collocation, spec.end_mode, start_mode="fixed"
     )
-    return prepare_problem(problem, spec.label, spec.solver)
+    return prepare_problem(problem, knots, spec.label, spec.solver)
 
 
 class Stage:

@@ -20,7 +20,7 @@ from trajopt.knot_functions import CONTACTS, KnotFunctions
 from trajopt.pipeline import PipelineConfig, solve_transitions, time_reversed, up_phases
 from trajopt.scene import ManwayScene
 from trajopt.solution import TransitionSolution
-from trajopt.solve import max_violation, set_guess
+from trajopt.solve import SolverConfig, max_violation, set_guess
 from trajopt.transitions import transition_specs
 
 pytestmark = pytest.mark.slow
@@ -108,13 +108,15 @@ def test_down_goes_from_the_upper_to_the_lower_plate(
     robot: RobotModel, solutions: dict[str, TransitionSolution]
 ) -> None:
     """All four feet on the upper plate at the start of *down*, on the lower one at its end;
-    *up* is the reverse, ending exactly in *down*'s start pose."""
+    *up* is the reverse, starting in *down*'s end pose (an equality constraint, so to
+    IPOPT's constraint tolerance: 1.1e-9 off in one joint was seen) and ending in its start
+    pose."""
     knots = KnotFunctions(robot)
     spacing = ManwayScene().spacing
     down, up = solutions["down"], solutions["up"]
     np.testing.assert_allclose(knots.contact_points_numeric(down.q[0])[2, :4], 0.0, atol=1e-6)
     np.testing.assert_allclose(knots.contact_points_numeric(down.q[-1])[2, :4], -spacing, atol=1e-6)
-    np.testing.assert_allclose(up.q[0], down.q[-1], atol=1e-9)
+    np.testing.assert_allclose(up.q[0], down.q[-1], rtol=0, atol=SolverConfig().constr_viol_tol)
     wheel = robot.joint_q_index("arm_wheel_joint")
     keep = [i for i in range(robot.nq) if i != wheel]
     np.testing.assert_allclose(up.q[-1][keep], down.q[0][keep], atol=1e-6)
