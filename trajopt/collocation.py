@@ -89,6 +89,13 @@ def interpolate(q0: cs.MX, q1: cs.MX, fraction: float) -> cs.MX:
     return cs.vertcat(mean[0:3], quat, mean[7:])
 
 
+def check_configuration(Q: cs.MX, j: int, k: int, checks: int) -> cs.MX:
+    """Configuration at the check point ``(j, k)`` (:data:`Check`) of the knots' ``Q``
+    (nq, n_knots): knot j itself for ``k = 0``, else the fraction ``k / (checks + 1)`` of
+    the way to knot j + 1."""
+    return Q[:, j] if k == 0 else interpolate(Q[:, j], Q[:, j + 1], k / (checks + 1))
+
+
 @dataclass
 class PhaseVariables:
     """Decision variables of one phase (``tau`` and ``f`` scaled by tau_max and m g)."""
@@ -105,8 +112,7 @@ class TransitionProblem:
     """A built NLP: set parameters and an initial guess, then :func:`solve_problem`.
 
     ``clearance_rows`` is the range ``[first, last)`` of the constraint rows that keep the
-    collision spheres clear (in the order of :func:`required_entries`), ``far_wall`` [m]
-    the height of the far wall they were built with.
+    collision spheres clear (in the order of :func:`required_entries`).
     """
 
     opti: cs.Opti
@@ -123,7 +129,12 @@ class TransitionProblem:
     config: CollocationConfig
     stance_points: dict[tuple[str, int], cs.MX] = field(default_factory=dict)
     clearance_rows: tuple[int, int] = (0, 0)
-    far_wall: float = 0.0
+
+    @property
+    def far_wall(self) -> float:
+        """[m] How far the far box rises above the plate in the clearance rows (none in
+        the static keyframe problem)."""
+        return 0.0 if self.static else self.config.far_wall_height
 
     @property
     def n_knots(self) -> int:
@@ -319,16 +330,13 @@ def build_transition_problem(
                 ahead = problem.stance_points[(front, 0)][0] - problem.stance_points[(rear, 0)][0]
                 opti.subject_to(ahead >= cfg.ready_feet_spacing)
     # ------------------------------------------------------------------------- collisions
-    wall = 0.0 if static else cfg.far_wall_height
     collision = knots.collisions[cfg.cover]
     first_clearance_row = opti.ng
     for (j, k), entries in required_entries(phases, cfg, static).items():
-        q_check = (
-            Q[:, j] if k == 0 else interpolate(Q[:, j], Q[:, j + 1], k / (cfg.collision_checks + 1))
-        )
-        clearance = cs.vec(collision(q_check, geometry, cfg.collision_margin, wall))
+        q_check = check_configuration(Q, j, k, cfg.collision_checks)
+        clearance = cs.vec(collision(q_check, geometry, cfg.collision_margin, problem.far_wall))
         opti.subject_to(clearance[entries] >= 0)
-    problem.clearance_rows, problem.far_wall = (first_clearance_row, opti.ng), wall
+    problem.clearance_rows = (first_clearance_row, opti.ng)
     for j in range(n_knots):
         if static and j > 0:
             opti.subject_to(cs.sumsqr(Q[3:7, j]) == 1)

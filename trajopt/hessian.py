@@ -26,7 +26,7 @@ from __future__ import annotations
 import casadi as cs
 import numpy as np
 
-from trajopt.collocation import TransitionProblem, interpolate, required_entries
+from trajopt.collocation import TransitionProblem, check_configuration, required_entries
 from trajopt.exceptions import TrajoptError
 from trajopt.knot_functions import KnotFunctions
 
@@ -48,10 +48,8 @@ def _check_blocks(knots: KnotFunctions, problem: TransitionProblem) -> dict[int,
     geometry, lam = cs.SX.sym("geometry", 4), cs.SX.sym("lam", n_entries)
     blocks = {}
     for k in range(cfg.collision_checks + 1):
-        if k == 0:
-            z, q = q0, q0
-        else:
-            z, q = cs.vertcat(q0, q1), interpolate(q0, q1, k / (cfg.collision_checks + 1))
+        z = q0 if k == 0 else cs.vertcat(q0, q1)
+        q = check_configuration(cs.horzcat(q0, q1), 0, k, cfg.collision_checks)
         clearance = cs.vec(collision(q, geometry, cfg.collision_margin, problem.far_wall))
         block = cs.hessian(cs.dot(lam, clearance), z)[0]
         blocks[k] = cs.Function(f"clearance_hessian_{k}", [z, geometry, lam], [block])
@@ -100,7 +98,7 @@ def lagrangian_hessian(problem: TransitionProblem, knots: KnotFunctions) -> cs.F
         lam_cols = [r0 + m for _, entries, r0 in points for m in range(len(entries))]
         select = cs.DM(cs.Sparsity.triplet(n_entries * n, ng, lam_rows, lam_cols), 1.0)
         lam = cs.reshape(cs.mtimes(select, lam_g), n_entries, n)
-        z = cs.horzcat(*[x[z_index[:, i].tolist()] for i in range(n)])
+        z = cs.reshape(x[z_index.ravel(order="F").tolist()], *z_index.shape)
         out = blocks[k].map(n)(z, cs.repmat(p[geometry_index], 1, n), lam)
         values.append(out.nz[:])
         r, c = (np.asarray(a) for a in blocks[k].sparsity_out(0).get_triplet())

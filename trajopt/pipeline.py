@@ -185,8 +185,8 @@ def solve_transitions(
     def stage(name: str, schedule: tuple[Phase, ...], collocation: CollocationConfig) -> StageSpec:
         label = f"{name}: collocation, {collocation.cover} cover"
         end_mode = specs[name].end_mode
-        mu_max = config.rough_mu_max if collocation.cover == "rough" else config.fine_mu_max
         fine = collocation.cover == "fine"
+        mu_max = config.fine_mu_max if fine else config.rough_mu_max
         solver = replace(config.solver, mu_max=mu_max, block_hessian=fine)
         return StageSpec(schedule, scene, collocation, end_mode, label, solver)
 
