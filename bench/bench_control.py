@@ -22,8 +22,8 @@ import proxsuite
 
 from models.column import default_column
 from models.robot_model import RobotModel
+from player.backends import MujocoBackend
 from player.control import PARTS, ContactDynamics, WholeBodyController, WholeBodyReference
-from player.mujoco_backend import MujocoBackend
 
 SAMPLES_CVXPY = 40  # ticks re-solved by cvxpy
 
@@ -161,7 +161,7 @@ def _figure(value: float, unit: str, note: str) -> dict:
 
 
 def _start(robot: RobotModel, backend: MujocoBackend, friction: float):
-    state = backend.reset()
+    state = backend.reset().true_state
     controller = WholeBodyController(robot, friction, backend.dt)
     controller.reset(state)
     return state, controller
@@ -179,13 +179,13 @@ def run() -> dict[str, dict]:
     ticks, cpu, parts, steps, iterations = [], [], [], [], []
     for reference in references:
         start, start_cpu = time.perf_counter(), time.thread_time()
-        tau = controller.compute(state, reference)
+        command = controller.compute(state, reference)
         ticks.append(time.perf_counter() - start)
         cpu.append(time.thread_time() - start_cpu)
         parts.append(controller.timings.copy())
         iterations.append(controller.solution.iterations)
         start = time.perf_counter()
-        state = backend.step(tau)
+        state = backend.step(command).true_state
         steps.append(time.perf_counter() - start)
     active_ticks = sum(1 for k in range(len(references)) if iterations[k] > 0)
     # Pass 2: the same motion again, with the comparison solves between the ticks.
@@ -197,7 +197,7 @@ def run() -> dict[str, dict]:
     full_solve, cvxpy_solve, compared_solve = [], [], []
     force_error = full_force_error = 0.0
     for k, reference in enumerate(references):
-        tau = controller.compute(state, reference)
+        command = controller.compute(state, reference)
         compared_solve.append(controller.timings[PARTS.index("solve")])
         if k % sample_every == 0:
             start = time.perf_counter()
@@ -213,7 +213,7 @@ def run() -> dict[str, dict]:
             full_force_error = max(
                 full_force_error, float(np.abs(force_full - qp.x[qp.nv :]).max())
             )
-        state = backend.step(tau)
+        state = backend.step(command).true_state
     ticks_us = np.array(ticks) * 1e6
     parts_us = np.array(parts) * 1e6
     qp_us = parts_us[:, PARTS.index("build")] + parts_us[:, PARTS.index("solve")]

@@ -16,9 +16,9 @@ from models.column import default_column  # noqa: E402
 from models.mujoco_scene import ROOT_JOINT, build_scene  # noqa: E402
 from models.robot_model import RobotModel  # noqa: E402
 from models.state_conversion import StateConversion  # noqa: E402
+from player.backends.depth_noise import DepthNoiseModel  # noqa: E402
+from player.backends.depth_renderer import DepthRenderer  # noqa: E402
 from player.perception import (  # noqa: E402
-    DepthNoiseModel,
-    DepthRenderer,
     ManwayAccumulator,
     ManwayDetector,
     transform_camera_to_world,

@@ -9,6 +9,8 @@ import cvxpy as cp
 import numpy as np
 
 from models.column import default_column
+from models.mujoco_scene import TIMESTEP as CONTROL_PERIOD  # [s] the backend's dt
+from models.robot_model import RobotModel
 from player.gait import FootstepPlanner
 from player.safety import SafetyFilter
 
@@ -39,7 +41,7 @@ def _cvxpy_problem(f: SafetyFilter):
 
 
 def run() -> dict[str, dict]:
-    f = SafetyFilter.from_column(default_column(), 0)
+    f = SafetyFilter.from_column(default_column(), 0, CONTROL_PERIOD)
     c = f.config
     rng = np.random.default_rng(0)
     states = _states(f, rng, N_FILTER)
@@ -65,7 +67,7 @@ def run() -> dict[str, dict]:
         b.value = np.array(
             [
                 -c.alpha_manway * f.manway.value(p),
-                -c.alpha_rim * (f.rim.value(p) - c.rim_sampling_margin),
+                -c.alpha_rim * (f.rim.value(p) - f.rim_sampling_margin),
             ]
         )
         problem.solve(solver=cp.CLARABEL)
@@ -74,7 +76,7 @@ def run() -> dict[str, dict]:
         worst_error = max(worst_error, float(np.max(np.abs(nu.value - result.velocity_in_world()))))
     cvxpy_median, cvxpy_p99 = _percentiles(cvxpy_samples)
 
-    planner = FootstepPlanner.from_column(default_column(), 0)
+    planner = FootstepPlanner.from_column(default_column(), 0, RobotModel())
     feet = np.array(
         [[-0.22, 0.13, 1.14], [-0.22, -0.13, 1.14], [-0.58, 0.13, 1.14], [-0.58, -0.13, 1.14]]
     )

@@ -24,6 +24,8 @@ from models.state_conversion import StateConversion
 
 TIMESTEP = 0.001  # [s] simulation step, the control period of the player
 ROOT_JOINT = "root"
+WHEEL_JOINT = "arm_wheel_joint"  # the roller wheel's free (unactuated) joint
+IMU_SITE = "imu"  # the trunk IMU's site, with the sensor imu_accelerometer
 ROBOT_CONTYPE, ROBOT_CONAFFINITY = 1, 0  # robot geoms collide with the world, not each other
 WORLD_CONTYPE, WORLD_CONAFFINITY = 0, 1
 CAMERA_WIDTH, CAMERA_HEIGHT = 320, 288  # [px] Azure-Kinect-class depth, NFOV 2x2 binned
@@ -87,7 +89,7 @@ def robot_spec() -> mujoco.MjSpec:
     for name in robot.joint_names:
         joint = spec.joint(name)
         joint.armature = armature[name]
-        if name == "arm_wheel_joint":
+        if name == WHEEL_JOINT:
             joint.limited = mujoco.mjtLimited.mjLIMITED_FALSE
             joint.damping = [1e-4, 0.0, 0.0]  # [N m s / rad] bearing friction of the free wheel
     for name in robot.actuated_joint_names:
@@ -120,12 +122,25 @@ def robot_spec() -> mujoco.MjSpec:
         fovy=CAMERA_FOVY,
         resolution=[CAMERA_WIDTH, CAMERA_HEIGHT],
     )
+    # The A1's IMU sits at the trunk origin (its URDF's imu_link, removed as a dummy link).
+    trunk.add_site(name=IMU_SITE, size=[0.01] * 3)
     spec.add_sensor(
-        name="imu_gyro",
-        type=mujoco.mjtSensor.mjSENS_GYRO,
+        name="imu_accelerometer",
+        type=mujoco.mjtSensor.mjSENS_ACCELEROMETER,
         objtype=mujoco.mjtObj.mjOBJ_SITE,
-        objname=rd.CAMERA_FRAME,
+        objname=IMU_SITE,
     )
+    # Foot contact sensors: the normal force of contacts inside a sphere around each foot.
+    for foot in rd.FOOT_FRAMES:
+        spec.body(foot).add_site(
+            name=f"{foot}_touch", size=[rd.FOOT_RADIUS * 1.5] * 3, rgba=[0.0, 0.0, 0.0, 0.0]
+        )
+        spec.add_sensor(
+            name=f"{foot}_force",
+            type=mujoco.mjtSensor.mjSENS_TOUCH,
+            objtype=mujoco.mjtObj.mjOBJ_SITE,
+            objname=f"{foot}_touch",
+        )
     return spec
 
 
@@ -272,3 +287,17 @@ def scene_spec(column: ColumnGeometry) -> mujoco.MjSpec:
 def build_scene(column: ColumnGeometry) -> mujoco.MjModel:
     """Compile the scene of :func:`scene_spec`."""
     return scene_spec(column).compile()
+
+
+def contact_geom_names(model: mujoco.MjModel) -> dict[str, tuple[str, ...]]:
+    """The robot geoms of each library contact (``FL_foot`` ... ``wheel_contact``).
+
+    A foot is its sphere geom (``<foot>_geom``); the wheel contact is every geom of the body
+    that the arm's wheel joint moves (the roller wheel).
+    """
+    names: dict[str, tuple[str, ...]] = {foot: (f"{foot}_geom",) for foot in rd.FOOT_FRAMES}
+    wheel_body = model.joint(WHEEL_JOINT).bodyid[0]
+    names[rd.WHEEL_CONTACT_FRAME] = tuple(
+        model.geom(g).name for g in range(model.ngeom) if model.geom_bodyid[g] == wheel_body
+    )
+    return names

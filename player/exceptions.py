@@ -10,4 +10,12 @@ class SensorError(PlayerError):
 
 
 class BackendError(PlayerError):
-    """The simulator or the robot failed, or was used out of order."""
+    """The simulator or the robot failed, or was used out of order (a link fault)."""
+
+
+class EstimatorError(PlayerError):
+    """The robot state cannot be made from the measurements."""
+
+
+class BehaviourError(PlayerError):
+    """A behaviour cannot go on (bad start state, bad input); the message says why."""

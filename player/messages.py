@@ -1,4 +1,10 @@
-"""Typed messages passed between the player's parts (frozen, slotted, numpy arrays)."""
+"""Typed messages passed between the player's parts (frozen, slotted, numpy arrays).
+
+The seam with a robot is what a real A1 exchanges with its motor drivers: a
+:class:`MotorCommand` goes down, a :class:`Measurement` comes back. Controllers read a
+:class:`RobotState`, which a :class:`player.backends.StateSource` makes from measurements.
+Arrays are per motor in ``RobotModel.actuated_joint_names`` order.
+"""
 
 from __future__ import annotations
 
@@ -9,7 +15,7 @@ import numpy as np
 
 @dataclass(frozen=True, slots=True)
 class RobotState:
-    """Measured state of the robot, pinocchio conventions.
+    """State of the robot as the controllers see it, pinocchio conventions.
 
     Attributes:
         time: [s] since the backend's reset.
@@ -25,6 +31,103 @@ class RobotState:
 
 @dataclass(frozen=True, slots=True)
 class MotorCommand:
-    """Torques for the motors, in ``RobotModel.actuated_joint_names`` order [N m or N]."""
+    """One period's command for every motor, as the A1's motor drivers take it.
 
+    The driver applies, at its own rate, from its own encoder readings ``q_m, dq_m``:
+
+    .. math:: \\tau_m = \\mathrm{clip}\\big(\\tau + k_p (q - q_m) + k_d (\\dot q - \\dot q_m),
+              \\pm\\tau_{max}\\big)
+
+    so joint impedance can run on the drivers. Pure torque control is ``kp = kd = 0``;
+    damping is ``kp = 0, dq = 0, tau = 0, kd > 0``. The arrays are owned by the controller
+    that fills them (refilled in place each tick).
+
+    Attributes:
+        q: (n_act,) [rad or m] target positions.
+        dq: (n_act,) [rad/s or m/s] target rates.
+        kp: (n_act,) [N m / rad or N / m] position gains.
+        kd: (n_act,) [N m s / rad or N s / m] rate gains.
+        tau: (n_act,) [N m or N] feed-forward torques.
+    """
+
+    q: np.ndarray
+    dq: np.ndarray
+    kp: np.ndarray
+    kd: np.ndarray
     tau: np.ndarray
+
+    @classmethod
+    def zeros(cls, n_act: int) -> MotorCommand:
+        """A command of ``n_act`` motors that applies no torque."""
+        return cls(*(np.zeros(n_act) for _ in range(5)))
+
+    @classmethod
+    def torque(cls, tau: np.ndarray) -> MotorCommand:
+        """Pure torque control: the given torques (n_act,) [N m or N], no gains."""
+        command = cls.zeros(np.asarray(tau).size)
+        command.tau[:] = tau
+        return command
+
+    @classmethod
+    def damping(cls, kd: np.ndarray) -> MotorCommand:
+        """Pure damping with gains ``kd`` (n_act,) [N m s / rad or N s / m]."""
+        command = cls.zeros(np.asarray(kd).size)
+        command.kd[:] = kd
+        return command
+
+    def demanded_torque(
+        self, q_measured: np.ndarray, dq_measured: np.ndarray, out: np.ndarray, scratch: np.ndarray
+    ) -> np.ndarray:
+        """The torque (n_act,) the driver would apply before its clip, into ``out``.
+
+        Args:
+            q_measured: (n_act,) [rad or m] encoder positions.
+            dq_measured: (n_act,) [rad/s or m/s] encoder rates.
+            out: (n_act,) buffer written and returned.
+            scratch: (n_act,) work buffer.
+        """
+        np.subtract(self.q, q_measured, out=out)
+        out *= self.kp
+        np.subtract(self.dq, dq_measured, out=scratch)
+        scratch *= self.kd
+        out += scratch
+        out += self.tau
+        return out
+
+
+@dataclass(frozen=True, slots=True)
+class ImuReading:
+    """What the trunk's IMU measures, in the IMU (= base) frame.
+
+    Attributes:
+        orientation: (4,) quaternion xyzw of the base in the world (the IMU's own filter).
+        angular_velocity: (3,) [rad/s] gyroscope, base frame.
+        linear_acceleration: (3,) [m/s^2] accelerometer (specific force), base frame.
+    """
+
+    orientation: np.ndarray
+    angular_velocity: np.ndarray
+    linear_acceleration: np.ndarray
+
+
+@dataclass(frozen=True, slots=True)
+class Measurement:
+    """What the robot measures in one period.
+
+    Attributes:
+        time: [s] since the backend's reset.
+        joint_position: (n_act,) [rad or m] encoders.
+        joint_velocity: (n_act,) [rad/s or m/s] encoder rates.
+        joint_torque: (n_act,) [N m or N] torques the drivers applied.
+        imu: the trunk IMU.
+        foot_force: (4,) [N] foot contact sensors, FL, FR, RL, RR.
+        true_state: the simulator's exact state (simulation only; ``None`` on a robot).
+    """
+
+    time: float
+    joint_position: np.ndarray
+    joint_velocity: np.ndarray
+    joint_torque: np.ndarray
+    imu: ImuReading
+    foot_force: np.ndarray
+    true_state: RobotState | None = None

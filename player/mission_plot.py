@@ -1,6 +1,6 @@
 """``python -m player plot LOG``: a picture of a mission log (like the paper's Fig. 5).
 
-Top: the tray seen from above with the manway, the 5 cm foothold buffer, the plate rim, the
+Top: the tray seen from above with the manway, the footholds' buffer, the plate rim, the
 CBF's ellipse and circle, the filter's base point phi, the measured base path and every
 foothold. Bottom: h1 and h2 over time. Visualisation only: nothing in the loop imports it.
 """
@@ -17,10 +17,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from models.column import ColumnGeometry  # noqa: E402
-from player.logging import read_log  # noqa: E402
+from player.gait import FootstepPlannerConfig  # noqa: E402
+from player.logging import read_log, topics  # noqa: E402
 from player.safety import ManwayBarrier, SafetyFilterConfig  # noqa: E402
-
-FOOTHOLD_BUFFER = 0.05  # [m] drawn around the manway, as in the paper's red box
 
 
 def _box(center: np.ndarray, yaw: float, half_long: float, half_short: float) -> np.ndarray:
@@ -34,15 +33,16 @@ def plot_mission(
 ) -> Path:
     """Draw the mission in ``log_path`` on ``column``'s tray; write a PNG to ``out_path``."""
     records = read_log(log_path)
-    states = records.get("/state", [])
-    if not states:
-        raise ValueError(f"{log_path}: no /state records to plot")
-    t = np.array([r["t"] for r in states])
+    states, barriers = records.get(topics.STATE, []), records.get(topics.CBF, [])
+    if not states or not barriers:
+        raise ValueError(f"{log_path}: no {topics.STATE} or {topics.CBF} records to plot")
     base = np.array([r["q"][:2] for r in states])
-    phi = np.array([r["phi"] for r in states])
-    h1 = np.array([r["h1"] for r in states])
-    h2 = np.array([r["h2"] for r in states])
-    feet = np.array([r["target"][:2] for r in records.get("/foothold", [])]).reshape(-1, 2)
+    t = np.array([r["t"] for r in barriers])
+    phi = np.array([r["phi"] for r in barriers])
+    h1 = np.array([r["h1"] for r in barriers])
+    h2 = np.array([r["h2"] for r in barriers])
+    feet = np.array([r["target"][:2] for r in records.get(topics.FOOTHOLD, [])]).reshape(-1, 2)
+    buffer_width = FootstepPlannerConfig().manway_buffer  # [m] the footholds' buffer
 
     figure, (top, bottom) = plt.subplots(
         2, 1, figsize=(7, 9), gridspec_kw={"height_ratios": [3, 1]}
@@ -57,16 +57,14 @@ def plot_mission(
         label="plate rim",
     )
     config = SafetyFilterConfig()
-    rim = column.tray_radius - config.rim_margin
+    rim = column.tray_radius - config.base_rim_margin
     top.plot(center[0] + rim * np.cos(angle), center[1] + rim * np.sin(angle), "k:", label="h2 = 0")
     manway_center = center + np.asarray(tray.manway.center_in_tray)
     half_l, half_w = tray.manway.length / 2, tray.manway.width / 2
     hole = _box(manway_center, tray.manway.yaw, half_l, half_w)
     top.fill(hole[:, 0], hole[:, 1], color="tab:blue", alpha=0.3, label="manway")
-    buffer = _box(
-        manway_center, tray.manway.yaw, half_l + FOOTHOLD_BUFFER, half_w + FOOTHOLD_BUFFER
-    )
-    top.plot(buffer[:, 0], buffer[:, 1], "r-", label="manway + 5 cm")
+    buffer = _box(manway_center, tray.manway.yaw, half_l + buffer_width, half_w + buffer_width)
+    top.plot(buffer[:, 0], buffer[:, 1], "r-", label=f"manway + {100 * buffer_width:.0f} cm")
     barrier = ManwayBarrier.from_vertices(
         column.manway_vertices_in_world(tray_index),
         config.manway_margin_long,

@@ -13,7 +13,8 @@ from pathlib import Path
 
 from models.column import DEFAULT_COLUMN_FILE, load_column
 
-# [-] factor on each phase's intervals with --coarse (at 0.5 the fine-cover NLP stalls)
+# [-] factor on each phase's intervals with --coarse: cheaper for the tests, fine enough for
+# the fine-cover NLP to converge (docs/trajopt-tuning.md)
 COARSE_RESOLUTION = 0.75
 
 
@@ -56,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
     tic = time.perf_counter()
     try:
         rows, _ = build_library(column, out, only=args.only, config=config)
-    except KeyboardInterrupt:  # the stages' child processes end with the context managers
+    except KeyboardInterrupt:  # stage children left by the signal end with their stages
         print("interrupted: no library file written", file=sys.stderr)
         return 130
     print(format_table(rows))

@@ -3,8 +3,8 @@
 Two covers: :data:`COLLISION_SPHERES`, the one every library trajectory is checked
 against, and :data:`ROUGH_SPHERES`, 33 balls along the links' axes that leave up to
 14 cm of the robot uncovered. The rough cover gives the first, easier solves (the
-keyframes and a first collocation); the fine one then refines their result: from the
-constant guess the NLP with the fine cover stalled (the boom jammed on the near edge).
+keyframes and a first collocation); the fine one then refines their result, which it
+could not reach from a constant guess (``docs/trajopt-tuning.md``).
 
 Each sphere is rigidly attached to a frame of the robot model. They over-approximate the
 collision primitives of the URDF (trunk box 0.267 x 0.194 x 0.114 m, hip cylinders, leg
@@ -41,9 +41,9 @@ TRUNK_HALF_SIZES = (0.1335, 0.097, 0.057)  # [m] half sizes of the URDF's trunk 
 TRUNK_GRID = (4, 3, 2)  # [-] trunk balls along x, y, z: one per cell of the box
 # [-] trunk ball radius over its cell's half diagonal. 1 would cover the box exactly but
 # reach 3.7 cm beyond its faces; 0.85 leaves at most 8 mm of the box's surface uncovered
-# (inside the 2.5 cm collision margin) and reaches at most 1.8 cm beyond a face. The
-# former six balls along the box's axis left its corners and edges 2.9 cm uncovered: in
-# MuJoCo a trunk corner grazed the far plate during rear_down.
+# (inside the 2.5 cm collision margin) and reaches at most 1.8 cm beyond a face. A grid,
+# not a row of balls along the axis, so that the box's corners and edges are covered too
+# (docs/trajopt-tuning.md).
 TRUNK_RADIUS_FACTOR = 0.85
 
 
@@ -65,13 +65,13 @@ def _trunk() -> list[CollisionSphere]:
 
 # [m] along each leg segment's -z axis, the ball centres and radii. The thigh box
 # (0.2 x 0.024 x 0.034 m) and the calf box (0.2 x 0.016 x 0.016 m) hang 0.2 m below their
-# joints; balls every 5 cm leave at most 7 mm of them uncovered (one ball per segment left
-# 2.8 cm of the calf uncovered, and in MuJoCo a calf caught the upper plate's edge). The
-# hip ball covers the hip cylinder (radius 0.046 m), the first thigh ball the shoulder's.
+# joints; balls every 5 cm leave at most 7 mm of them uncovered (inside the collision
+# margin; docs/trajopt-tuning.md). The hip ball covers the hip cylinder (radius 0.046 m),
+# the first thigh ball the shoulder's.
 HIP_R = 0.05
 # [m] the foot ball: the foot sphere grown by 1.5 cm. The foot ends the chain and carries
-# the largest tracking error (base error plus the leg's): with the bare 2 cm sphere a front
-# foot of *up* clipped the upper plate's edge in MuJoCo as it rose through the hole.
+# the largest tracking error (base error plus the leg's), so it keeps more clearance than
+# the collision margin alone (docs/trajopt-tuning.md).
 FOOT_BALL_R = FOOT_RADIUS + 0.015
 THIGH_BALLS = ((0.0, 0.04), (-0.05, 0.03), (-0.1, 0.03), (-0.15, 0.03))
 CALF_BALLS = ((0.0, 0.03), (-0.05, 0.02), (-0.1, 0.02), (-0.15, 0.02))

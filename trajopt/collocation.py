@@ -20,14 +20,14 @@ acceleration may jump when a contact is made or broken). At each knot of phase p
 
 * contact c on its plate: feet at a fixed stance point (one per stance), the wheel's
   contact point at z = -s with zero tangential velocity (rolling, no slip); on the lower
-  plate inside the landing region ``solid_from <= x <= solid_to`` of the scene (an
-  earlier solve rolled the wheel past the lower tray's edge); a contact made at the
-  phase's start arrives with zero velocity, and one broken at its end leaves with zero
-  velocity (it stands still until it lifts): the constraints are then the same played
-  backwards, so *down* reversed is a feasible point of *up*;
+  plate inside the landing region ``solid_from <= x <= solid_to`` of the scene (beyond
+  it the lower tray may end); a contact made at the phase's start arrives with zero
+  velocity, and one broken at its end leaves with zero velocity (it stands still until
+  it lifts): the constraints are then the same played backwards, so *down* reversed is
+  a feasible point of *up*;
 * friction pyramid ``|f_x|, |f_y| <= mu/sqrt(2) f_z``, ``f_min m g <= f_z <= f_max``: every
   active contact carries a share of the weight, so that none is lost to a small
-  tracking error (with f_min = 0 the wheel carried 2 N and lifted off in MuJoCo);
+  tracking error (docs/trajopt-tuning.md);
 * balance: the CoM's ground projection ``com_margin`` inside every edge of the support
   polygon of the phase's contacts (counter-clockwise, :data:`POLYGON_ORDER`);
 * every collision sphere clear of the plates (:mod:`trajopt.scene`), except a contact's
@@ -66,7 +66,6 @@ from trajopt.knot_functions import CONTACTS, KnotFunctions
 from trajopt.scene import PLATE_SOLIDS, SOLID_OF_SURFACE, ManwayScene
 from trajopt.schedule import Phase
 
-GRAVITY = 9.81  # [m/s^2]
 Check = tuple[int, int]  # (knot j, k): k = 0 the knot j itself, k >= 1 inside (j, j + 1)
 
 
@@ -187,7 +186,7 @@ def build_transition_problem(
     opti = cs.Opti()
     nq, nv, na = knots.nq, knots.nv, knots.na
     n_knots = sum(p.n_intervals for p in phases) + 1
-    weight = knots.total_mass * GRAVITY
+    weight = knots.weight
     tau_max = robot.tau_max
     mu = cfg.friction / np.sqrt(2.0)
     q_start, q_end, geometry = opti.parameter(nq), opti.parameter(nq), opti.parameter(4)

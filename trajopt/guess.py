@@ -14,15 +14,13 @@ from trajopt.knot_functions import CONTACTS, KnotFunctions
 from trajopt.schedule import Phase
 from trajopt.solution import TransitionGuess
 
-GRAVITY = 9.81  # [m/s^2]
-
 
 def constant_guess(
     knots: KnotFunctions, phases: tuple[Phase, ...], q: np.ndarray
 ) -> TransitionGuess:
     """Every knot at ``q``, at rest, the weight shared by the active contacts."""
     n_knots = sum(p.n_intervals for p in phases) + 1
-    weight = knots.total_mass * GRAVITY
+    weight = knots.weight
     forces = []
     for phase in phases:
         f = np.zeros((phase.n_intervals + 1, len(CONTACTS), 3))

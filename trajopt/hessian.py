@@ -2,11 +2,10 @@
 
 IPOPT needs ``triu(∇²_x L)`` with ``L = λ_f f + λ_g^T g``. CasADi generates it by
 differentiating the whole expanded SX graph twice, and most of that graph is the
-clearance rows of :func:`trajopt.collocation.build_transition_problem`. The fine NLP has
-26k of them against 3.8k other rows, and its Hessian took 16 s to generate (8.1 M
-instructions). Every collision check point calls the same function, though: at a knot,
-``c(Q_j)``, and inside an interval, ``c(interpolate(Q_j, Q_j+1, s))`` for a few fixed
-fractions ``s``. Its Hessian block
+clearance rows of :func:`trajopt.collocation.build_transition_problem` (in the fine NLP
+about seven times as many as all the other rows). Every collision check point calls the
+same function, though: at a knot, ``c(Q_j)``, and inside an interval,
+``c(interpolate(Q_j, Q_j+1, s))`` for a few fixed fractions ``s``. Its Hessian block
 
 .. math::
 
@@ -16,9 +15,9 @@ fractions ``s``. Its Hessian block
 is generated once per fraction, evaluated at every check point of that fraction by one
 ``map``, and scattered into the Hessian's nonzeros by a constant sparse matrix (the
 multipliers of the rows a check leaves out are zero). The other rows and the cost keep
-CasADi's SX Hessian. Measured on the fine NLP: generated in 5.9 s instead of 16 s,
-evaluated in 28 instead of 37 ms, equal to the full SX Hessian to 3e-13 (of entries up
-to 1.3e3).
+CasADi's SX Hessian. The result is the full SX Hessian up to rounding
+(``tests/trajopt/test_hessian.py``), generated and evaluated in less time
+(``docs/trajopt-tuning.md``).
 """
 
 from __future__ import annotations

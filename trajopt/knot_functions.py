@@ -63,6 +63,10 @@ class KnotFunctions:
         center_of_mass: ``q -> (3,)`` [m].
         integrate: ``(q, dv) -> q``.
         difference: ``(q0, q1) -> dv``.
+        total_mass: [kg] the robot's mass.
+        gravity: [m/s^2] magnitude of the robot model's gravity (pinocchio's
+            ``model.gravity``, the one the dynamics residual uses).
+        weight: [N] ``total_mass * gravity``, the scale of the NLP's contact forces.
     """
 
     def __init__(self, robot: RobotModel, dynamics: RobotDynamics | None = None) -> None:
@@ -110,12 +114,8 @@ class KnotFunctions:
 
         boxes = upper_plate_boxes(geometry, far_wall)
         # Each cover's clearances share each body's kinematics: merging common
-        # subexpressions takes the fine cover from 13270 to 5974 instructions and halves
-        # the time to differentiate and evaluate its NLP (built in ~25 s, not ~55 s); the
-        # rough stage builds in 11-14.5 s instead of 17.5 s. Merged, the rough stage is
-        # robust with its barrier capped at 0.03 (PipelineConfig.rough_mu_max): at 0.1 (and
-        # MUMPS's default pivot tolerance) it wandered for over 490 iterations at the
-        # tests' 3/4 resolution.
+        # subexpressions ("cse") cuts the fine cover's instructions by more than half and
+        # shortens the build of either cover's NLP (docs/trajopt-tuning.md).
         self.collisions: dict[str, cs.Function] = {}
         for cover, spheres in COVERS.items():
             rows = []
@@ -145,6 +145,8 @@ class KnotFunctions:
         self.integrate = dyn.integrate
         self.difference = dyn.difference
         self.total_mass = float(sum(j.mass for j in dyn.tree.joints))
+        self.gravity = float(np.linalg.norm(dyn.tree.gravity))
+        self.weight = self.total_mass * self.gravity
 
     def contact_points_numeric(self, q: np.ndarray) -> np.ndarray:
         """Contact points (3, 5) [m] at ``q``, for boundary poses and tests."""

@@ -8,32 +8,22 @@ with the rough cover, whose solution seeds the same NLP with the fine cover (see
 pose; it is seeded with *down* played backwards (q reversed, v negated, a, tau and f as
 they are, the schedule reversed). Rigid-body dynamics without friction are reversible
 (``rnea(q, -v, a) = rnea(q, v, a)``) and the NLP's constraints and cost read the same
-backwards, so that seed is a feasible point of *up* and close to its optimum: IPOPT
-needs a few dozen iterations (most of the time is building the NLP).
+backwards, so that seed is a feasible point of *up* and close to its optimum.
 
-Building a collocation NLP's solver takes 15-30 s of one core and needs only the schedule,
-so with ``PipelineConfig.background`` each collocation stage of *down* is built in a
-child process while the stage before it solves (:mod:`trajopt.stage_worker`): the rough
-stage while the keyframes solve, the fine stage while the rough one solves. The iterates
-are those of the one-process pipeline (to rounding). *up* is built after *down*: built
-while *down*'s fine stage solved, it slowed that stage by a quarter (both memory-bound).
+Building a collocation NLP's solver takes much of a stage's time and needs only the
+schedule, so with ``PipelineConfig.background`` each collocation stage of *down* is built
+in a child process while the stage before it solves (:mod:`trajopt.stage_worker`): the
+rough stage while the keyframes solve, the fine stage while the rough one solves. The
+iterates are those of the one-process pipeline (to rounding). *up* is built after *down*,
+not beside its fine stage: both are memory-bound and slow each other down.
 
 Each collocation stage caps IPOPT's barrier parameter (``rough_mu_max``, ``fine_mu_max``):
-with IPOPT's adaptive default the barrier rose to 1e-0.4 .. 1e2.8 a few iterations in,
-the multipliers of the clearance rows grew to ~1e6 and most iterations needed ~1e5 of
-Hessian regularisation (several factorisations each): *down* took 442 iterations, with
-the caps 225 (the fine stage from 183 to 69, to a lower objective), and 213 with both
-collision covers' subexpressions merged (:class:`trajopt.knot_functions.KnotFunctions`).
-
-The fine-cover stages (*down*'s second, *up*) get the block Lagrangian Hessian of
-:mod:`trajopt.hessian`: the same matrix, generated in 6 instead of 16 s, so the fine
-stage builds in 12.5-16 s instead of 23.6-26 s (it had become as long as the keyframes,
-the rough build and the rough solve together) and *up* takes ~18 s instead of ~27 s. From
-four different rough solutions the fine stage took 70, 71, 72 and 95 iterations (75, 73,
-82, 95 with CasADi's Hessian). The keyframes and the rough stage keep CasADi's Hessian:
-their iteration paths change with the last bits of the Hessian (with the blocks, the
-keyframes ended Infeasible_Problem_Detected, and the rough stage wandered at two of four
-barrier caps).
+with IPOPT's adaptive default the barrier rises far above the warm start's and the
+clearance rows' multipliers blow up. The fine-cover stages (*down*'s second, *up*) get
+the block Lagrangian Hessian of :mod:`trajopt.hessian` (the same matrix, generated
+faster); the keyframes and the rough stage keep CasADi's Hessian, because their iteration
+paths depend on its last bits. The measurements behind these choices are in
+``docs/trajopt-tuning.md``.
 """
 
 from __future__ import annotations
@@ -68,14 +58,13 @@ class PipelineConfig:
         background: build each collocation stage's NLP in a child process while the
             stage before it solves (uses a second core; same result).
         rough_mu_max: [-] IPOPT's ``mu_max`` in the rough-cover stage (from the
-            keyframes). Measured at full resolution (*down*'s iterations, rough + fine,
-            and wall time): 0.02 -> 241 (53.0 s), 0.03 -> 213 (50.8-54.5 s), 0.05 -> 235
-            (50.6 s), 0.1 -> 266 (54.6 s), IPOPT's default 1e5 -> 442; at the tests' 3/4
-            resolution 0.03 converged (212 + 95) where 0.1 (with MUMPS's default pivot
-            tolerance) wandered for over 490.
-        fine_mu_max: [-] ``mu_max`` in the fine-cover stage and in *up* (both start
-            from a nearly optimal point): 69 iterations instead of 183, and a lower
-            objective (4.757 vs 4.857); 1e-4 and 1e-2 gave 73 and 108.
+            keyframes): keeps the barrier near the warm start; of the caps measured
+            (0.02 to 0.1) the one with the fewest iterations, and it also converges at
+            the tests' 3/4 resolution (``docs/trajopt-tuning.md``).
+        fine_mu_max: [-] ``mu_max`` in the fine-cover stage and in *up*, which both start
+            from a nearly optimal point: a tighter cap than the rough stage's; of the caps
+            measured (1e-4 to 1e-2) the one with the fewest iterations, and to a lower
+            objective than IPOPT's default (``docs/trajopt-tuning.md``).
     """
 
     resolution: float = 1.0

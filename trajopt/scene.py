@@ -18,8 +18,7 @@ Solids (all in the transition frame):
   from the plate's underside to ``CollocationConfig.far_wall_height`` above it: the
   robot never goes over it (the arm reaches through the hole, and the robot ends
   standing under it), and a ball that came down over it could cut through a 6 mm slab
-  between two checks (an earlier solve passed the fork through it that way); from below
-  it is the real slab;
+  between two checks; from below it is the real slab;
 * lower plate: the half-space ``z < -s``. Assumption: the lower tray's own manway (on the
   other side of the column) is farther than ``lower_plate_solid_from`` behind the hole's
   centre, so the lower plate is solid for ``x >= lower_plate_solid_from``;

@@ -5,9 +5,11 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import os
+import signal
 import sys
+import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
 import casadi as cs
@@ -20,8 +22,8 @@ from trajopt.hessian import lagrangian_hessian
 from trajopt.knot_functions import CONTACTS, KnotFunctions
 from trajopt.solution import TransitionGuess, TransitionSolution, global_knot_arrays
 
-# [-] expand the MX graph into SX: the fine NLP then takes ~30 s to build (~9 s left as
-# MX), and each iteration is 2-3x faster
+# [-] expand the MX graph into SX: slower to build, but each IPOPT iteration is several
+# times faster, which pays for itself in every stage (docs/trajopt-tuning.md)
 EXPAND = True
 
 
@@ -39,25 +41,23 @@ class SolverConfig:
         acceptable_iter: [-] see ``acceptable_tol``.
         print_every: [-] print a progress line every this many iterations (0: never).
         print_level: [-] IPOPT's own output level (0: silent, 5: one line per iteration).
-        mu_max: [-] cap on the barrier parameter of IPOPT's adaptive mu strategy. With
-            IPOPT's 1e5 the collocation stages raised mu to 1e-0.4 .. 1e2.8 after a few
-            iterations, their multipliers grew to ~1e6 and the Hessian needed ~1e5 of
-            regularisation; a cap keeps the barrier near the warm start
+        mu_max: [-] cap on the barrier parameter of IPOPT's adaptive mu strategy
+            (IPOPT's default 1e5: uncapped). A cap keeps the barrier near a warm start,
+            where an uncapped one rises and the clearance rows' multipliers blow up
             (:class:`trajopt.pipeline.PipelineConfig` sets it per stage).
         mumps_pivtol: [-] MUMPS's relative pivot threshold (IPOPT's default 1e-6; IPOPT
-            raises it, up to 0.1, when a factorisation is inaccurate). With 1e-8 the
-            rough stage's linear algebra took 124 instead of 137 ms per iteration, and
-            *down* went through fewer iterations (213 instead of 250 with the merged
-            rough cover, 50.8-55.2 s instead of 69.2 s). The price: the last bits of an
-            iterate depend on the process's state, likely its heap layout (a stage
-            solved in a fresh process and one solved after the test suite differed by
-            1e-9); a rebuild of the library in fresh processes is still bit-identical.
+            raises it, up to 0.1, when a factorisation is inaccurate). 1e-8 makes each
+            factorisation cheaper and *down* take fewer iterations. The price: the last
+            bits of an iterate depend on the process's state, likely its heap layout,
+            so a stage solved in a fresh process and one solved after other work may
+            differ to rounding; a rebuild of the library in fresh processes is
+            bit-identical. Measurements: ``docs/trajopt-tuning.md``.
         block_hessian: [-] give IPOPT the Lagrangian Hessian of
             :func:`trajopt.hessian.lagrangian_hessian` (the clearance rows' curvature
             from one block per check point) instead of CasADi's Hessian of the whole
-            graph: the same matrix, generated in a third of the time, but rounded
-            differently. :class:`trajopt.pipeline.PipelineConfig` turns it on for the
-            fine-cover stages only (see there).
+            graph: the same matrix, generated faster, but rounded differently.
+            :class:`trajopt.pipeline.PipelineConfig` turns it on for the fine-cover
+            stages only (see there).
     """
 
     max_iter: int = 1500
@@ -174,7 +174,7 @@ class PreparedProblem:
 # glibc's mallopt parameters, and the values set: allocations below 1 GiB come from the
 # heap, and up to 2 GiB of freed heap stays mapped. MUMPS's factor workspace and CasADi's
 # work vectors are then reused, not mapped and zero-filled anew at each factorisation or
-# evaluation (measured: the fine stage's IPOPT run 5-8 % faster, *down* ~4 s).
+# evaluation (the gain measured: docs/trajopt-tuning.md).
 M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3
 MALLOC_SETTINGS = {M_MMAP_THRESHOLD: 1 << 30, M_TRIM_THRESHOLD: (1 << 31) - 1}  # [B]
 
@@ -182,14 +182,47 @@ MALLOC_SETTINGS = {M_MMAP_THRESHOLD: 1 << 30, M_TRIM_THRESHOLD: (1 << 31) - 1}  
 def _tune_process() -> None:
     """Settings of this process that IPOPT's speed depends on (idempotent)."""
     # CasADi loads IPOPT's OpenBLAS with its first solver and reads this then. MUMPS's
-    # fronts are too small for two BLAS threads to pay: they spun in the kernel (2/3 of
-    # the CPU time was "sys") and competed with the next stage built on the other core.
+    # fronts are too small for a second BLAS thread to pay: it spins in the kernel and
+    # competes with the next stage built on the other core (docs/trajopt-tuning.md).
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     if sys.platform == "linux":
         with contextlib.suppress(OSError, AttributeError):  # not glibc: keep its defaults
             libc = ctypes.CDLL("libc.so.6")
             for parameter, value in MALLOC_SETTINGS.items():
                 libc.mallopt(parameter, value)
+
+
+@contextlib.contextmanager
+def interrupt_reraised() -> Iterator[None]:
+    """Raise ``KeyboardInterrupt`` after the block if Ctrl-C came during it.
+
+    CasADi checks for Ctrl-C between IPOPT iterations and turns it into a failed solve
+    (``NonIpopt_Exception_Thrown``) that returns normally, so the caller would carry on
+    with a useless iterate. Only Python's default handler in the main thread is wrapped
+    (a child with ``SIG_DFL`` is ended by the signal itself).
+    """
+    main = threading.current_thread() is threading.main_thread()
+    if not main or signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+        yield
+        return
+    interrupted = False
+
+    def note(signum: int, frame: object) -> None:
+        nonlocal interrupted
+        interrupted = True
+        signal.default_int_handler(signum, frame)  # raises: CasADi stops IPOPT
+
+    signal.signal(signal.SIGINT, note)
+    try:
+        yield
+    except Exception as error:  # CasADi may also report it as an error
+        if interrupted:
+            raise KeyboardInterrupt from error
+        raise
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    if interrupted:
+        raise KeyboardInterrupt
 
 
 def prepare_problem(
@@ -245,6 +278,8 @@ def solve_prepared(
 
     Raises:
         SolveError: IPOPT failed with an error before producing an iterate.
+        KeyboardInterrupt: Ctrl-C during the IPOPT run (which CasADi would report as a
+            failed solve).
     """
     problem, label = prepared.problem, prepared.label
     opti = problem.opti
@@ -258,7 +293,8 @@ def solve_prepared(
     prepared.progress.lbg, prepared.progress.ubg, prepared.progress.iteration = lbg, ubg, 0
     tic = time.perf_counter()
     try:
-        result = prepared.solver(x0=opti.debug.value(opti.x, at_guess), p=p, lbg=lbg, ubg=ubg)
+        with interrupt_reraised():
+            result = prepared.solver(x0=opti.debug.value(opti.x, at_guess), p=p, lbg=lbg, ubg=ubg)
     except RuntimeError as error:
         raise SolveError(f"[{label}] IPOPT stopped: {error}", problem) from error
     elapsed = time.perf_counter() - tic

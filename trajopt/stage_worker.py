@@ -1,18 +1,22 @@
 """Collocation stages whose NLP is built ahead, on the other core, while earlier ones solve.
 
 Constructing the IPOPT solver of a collocation NLP (expanding the graph to SX and
-generating its Jacobian and Hessian) takes 15-30 s and needs nothing but the schedule,
-the scene and the settings; the stage before it needs its CPU time to solve, not to
-build. :class:`BackgroundStage` builds its NLP in a child process as soon as it is
-created and solves it there when :meth:`Stage.solve` sends the guess: the solution
-comes back by pipe (the solver itself cannot be moved: serialised it is ~0.9 GB). The
-child rebuilds the robot model and its CasADi functions (the one robot, ~2 s) and runs
+generating its Jacobian and Hessian) takes much of a stage's time and needs nothing but
+the schedule, the scene and the settings; the stage before it needs its CPU time to
+solve, not to build. :class:`BackgroundStage` builds its NLP in a child process as soon
+as it is created and solves it there when :meth:`Stage.solve` sends the guess: the
+solution comes back by pipe (the solver itself cannot be moved: serialised it is about a
+gigabyte). The child rebuilds the robot model and its CasADi functions and runs
 exactly the code of :class:`LocalStage`, which builds in this process when asked to
 solve, so both give the same iterates (to the last bit in a fresh process; to rounding
 in one that ran other work before, see :class:`trajopt.solve.SolverConfig`).
 
 The child is started with ``spawn`` (a fresh interpreter: forking a process that may
-hold threads is unsafe); it prints its progress lines to the same terminal.
+hold threads is unsafe); it prints its progress lines to the same terminal. Ctrl-C (a
+``SIGINT`` to the terminal's process group) ends a child at once, even inside CasADi's
+C++ code, where Python would only raise ``KeyboardInterrupt`` once the build returns:
+the child holds nothing to clean up, and the parent, which owns every file, raises
+``KeyboardInterrupt`` and ends the children it still has as it unwinds.
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ from __future__ import annotations
 import contextlib
 import multiprocessing as mp
 import multiprocessing.connection
+import signal
 import traceback
 from dataclasses import dataclass
 from types import TracebackType
@@ -107,6 +112,7 @@ class LocalStage(Stage):
 
 def _serve(connection: multiprocessing.connection.Connection, spec: StageSpec) -> None:
     """The child: build, wait for the guess, solve, send the solution (or the error)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)  # Ctrl-C ends it (see the module docstring)
     try:
         robot = RobotModel()
         knots = KnotFunctions(robot)
@@ -116,7 +122,7 @@ def _serve(connection: multiprocessing.connection.Connection, spec: StageSpec) -
             return
         guess, q_start, q_end = request
         connection.send(("solution", solve_prepared(prepared, knots, guess, q_start, q_end)))
-    except (EOFError, KeyboardInterrupt):
+    except EOFError:  # the caller is gone
         return
     except Exception as error:  # sent to the caller, who raises it with this stage's name
         kind = "solve" if isinstance(error, SolveError) else "error"
@@ -158,6 +164,7 @@ class BackgroundStage(Stage):
             SolveError: IPOPT failed with an error in the child.
             TrajoptError: the child failed otherwise, or died (the message names the stage
                 and its exit code).
+            KeyboardInterrupt: the child was ended by Ctrl-C before this process saw it.
         """
         label = self.spec.label
         try:
@@ -165,6 +172,8 @@ class BackgroundStage(Stage):
             kind, payload = self._connection.recv()
         except (EOFError, BrokenPipeError, ConnectionResetError) as error:
             self._process.join(timeout=5.0)
+            if self._process.exitcode == -signal.SIGINT:
+                raise KeyboardInterrupt from error
             raise TrajoptError(
                 f"[{label}] the process building this stage died (exit code "
                 f"{self._process.exitcode})"

@@ -82,8 +82,8 @@ def _feet(front: str | None, rear: str | None) -> dict[str, str]:
 def down_phases() -> tuple[Phase, ...]:
     """The contact schedule of *down* at the library's resolution (20 intervals, ~0.5 s).
 
-    Twice as many intervals converged too but took ~10 min on two cores (IPOPT iterations
-    of ~2.5 s); this resolution solves in about a minute (`make bench`) and plays in MuJoCo.
+    It solves in about a minute and its trajectories play in MuJoCo; twice as many
+    intervals cost about ten times the solve time (``docs/trajopt-tuning.md``).
     """
     return (
         Phase("reach", _feet("upper", "upper"), False, 4, (1.5, 5.0)),

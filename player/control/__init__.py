@@ -1,7 +1,10 @@
 """Full-body control of the A1 with its roller arm (paper sec. III-C).
 
-Two controllers, both returning motor torques (n_act,) [N m or N] in
-``RobotModel.actuated_joint_names`` order, clipped to ``RobotModel.tau_max``:
+Two controllers, both returning a :class:`player.messages.MotorCommand` (per motor target
+q, dq, gains kp, kd and feed-forward tau, in ``RobotModel.actuated_joint_names`` order):
+the motor drivers apply the PD and clip to ``RobotModel.tau_max``. Each also exposes the
+torque its command demands at the measured state before that clip (``tau``) and its
+largest ratio to the limit (``torque_ratio``), so a bound on torque can be checked:
 
 ``WholeBodyController`` -- locomotion. Each tick::
 
@@ -14,12 +17,12 @@ Two controllers, both returning motor torques (n_act,) [N m or N] in
         velocity_feet_in_world=..., acceleration_feet_in_world=...,  # swing feet
         velocity_base_in_world=..., angular_velocity_base_in_world=...,
         acceleration_base_in_world=...)
-    tau = controller.compute(state, reference)   # IK -> QP_FBC -> Euler -> impedance
-    state = backend.step(tau)
+    command = controller.compute(state, reference)   # IK -> QP_FBC -> Euler -> impedance
+    measurement = backend.step(command)
 
 ``compute`` raises :class:`InfeasibleQPError` (a ``ControlError``, carrying the QP) when the
 inverse-dynamics QP has no solution, and :class:`UnreachableFootError` for a foot target no
-leg posture reaches; the caller should then ``backend.damp()``. Stance feet
+leg posture reaches; the caller (the runner) then holds the measured posture. Stance feet
 must be given at their footholds; at least three feet must be in stance (``reference.check()``
 validates shapes, finiteness and the stance count; ``compute`` does not, to save time). A
 stance foot is held still by the QP, so flag a foot as in stance only once it is down (end
@@ -31,7 +34,7 @@ each part of the last tick ``controller.timings`` (``PARTS`` order).
 ``TransitionController`` -- transitions and intermediate motions (library trajectories)::
 
     controller = TransitionController(robot)
-    tau = controller.compute(state, q_desired, v_desired, tau_ff=None, stance=None)
+    command = controller.compute(state, q_desired, v_desired, tau_ff=None, stance=None)
 
 PD on the actuated joints of (q_desired, v_desired) plus ``tau_ff``, or gravity compensation
 (``FeedForward.GRAVITY``: the paper's tau_g; ``FeedForward.STANCE_GRAVITY``, the default:

@@ -5,12 +5,14 @@
     \\tau = \\mathrm{clip}\\big(\\tau_{ff} + K_p (q^d - q) + K_d (\\dot q^d - \\dot q),
     \\pm \\tau_{max}\\big)
 
-on the actuated joints, with :math:`\\tau_{ff}` either a given (optimised) feed-forward torque
-or gravity compensation at :math:`q^d`: ``FeedForward.GRAVITY`` is the paper's
+on the actuated joints, sent as the motor command :math:`(q^d, \\dot q^d, K_p, K_d,
+\\tau_{ff})` (the drivers apply the PD and the clip), with :math:`\\tau_{ff}` either a
+given (optimised) feed-forward torque or gravity compensation at :math:`q^d`:
+``FeedForward.GRAVITY`` is the paper's
 :math:`\\tau_g = (g(q^d))_a`, the actuated rows of pinocchio's generalised gravity;
 ``FeedForward.STANCE_GRAVITY`` also lets the stance feet carry the body,
 :math:`\\tau_g = (g - J_s^\\top f)_a` with :math:`f = \\arg\\min \\|f\\|^2` s.t.
-:math:`g_b = J_{s,b}^\\top f` (the floating-base rows), as ``player.stand_controller`` does.
+:math:`g_b = J_{s,b}^\\top f` (the floating-base rows).
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ import pinocchio as pin
 from models.robot_model import RobotModel
 from player.control.exceptions import ControlError
 from player.control.joint_gains import JointGains
-from player.messages import RobotState
+from player.messages import MotorCommand, RobotState
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -64,6 +66,9 @@ class TransitionController:
         self._gravity = np.zeros(robot.nv)
         self._scratch = np.zeros(self.act_v.size)
         self.torque_ratio = 0.0  # [-] max |tau| / tau_max of the last command, before clipping
+        self.command = MotorCommand.zeros(self.act_v.size)
+        self.command.kp[:] = self.kp
+        self.command.kd[:] = self.kd
 
     def gravity_torques(self, q: np.ndarray, stance: np.ndarray | None = None) -> np.ndarray:
         """Gravity feed-forward (n_act,) [N m or N] at q (nq,); the buffer is reused.
@@ -97,8 +102,11 @@ class TransitionController:
         v_desired: np.ndarray,
         tau_ff: np.ndarray | None = None,
         stance: np.ndarray | None = None,
-    ) -> np.ndarray:
-        """Motor torques (n_act,) [N m or N]; the returned buffer is reused.
+    ) -> MotorCommand:
+        """The motor command; the returned object is reused.
+
+        ``tau`` holds the torque it demands at the measured state and ``torque_ratio`` its
+        largest ratio to the limit, both before the drivers' clip.
 
         Args:
             state: measured state.
@@ -107,15 +115,18 @@ class TransitionController:
             tau_ff: (n_act,) [N m or N] feed-forward torque; None for gravity compensation.
             stance: (4,) bool feet in contact, for ``FeedForward.STANCE_GRAVITY``.
         """
+        command = self.command
+        command.q[:] = q_desired[self.act_q]
+        command.dq[:] = v_desired[self.act_v]
+        command.tau[:] = self.gravity_torques(q_desired, stance) if tau_ff is None else tau_ff
         tau, scratch = self.tau, self._scratch
-        np.subtract(q_desired[self.act_q], state.q[self.act_q], out=tau)
+        np.subtract(command.q, state.q[self.act_q], out=tau)
         tau *= self.kp
-        np.subtract(v_desired[self.act_v], state.v[self.act_v], out=scratch)
+        np.subtract(command.dq, state.v[self.act_v], out=scratch)
         scratch *= self.kd
         tau += scratch
-        tau += self.gravity_torques(q_desired, stance) if tau_ff is None else tau_ff
+        tau += command.tau
         np.abs(tau, out=scratch)
         scratch /= self.tau_max
         self.torque_ratio = float(scratch.max())
-        np.clip(tau, -self.tau_max, self.tau_max, out=tau)
-        return tau
+        return command

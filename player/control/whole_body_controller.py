@@ -8,8 +8,9 @@ Per tick, for the measured state (q, v) and a :class:`WholeBodyReference`:
 3. :class:`InverseDynamicsQP` (the paper's QP_FBC) gives
    :math:`\\ddot q^\\star, \\tau^\\star, F^\\star`;
 4. :class:`JointIntegrator` integrates :math:`\\ddot q^\\star` to q^n, v^n;
-5. :math:`\\tau_{cmd} = \\mathrm{clip}(\\tau^\\star + K_p^{imp} (q^n - q) + K_d^{imp} (v^n - v),
-   \\pm \\tau_{max})` on the actuated joints.
+5. the motor command :math:`(q^n, v^n, K_p^{imp}, K_d^{imp}, \\tau^\\star)`: the motor
+   drivers apply :math:`\\mathrm{clip}(\\tau^\\star + K_p^{imp} (q^n - q) + K_d^{imp} (v^n - v),
+   \\pm \\tau_{max})` on the actuated joints (joint impedance on the drivers).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ from player.control.inverse_kinematics import InverseKinematics, InverseKinemati
 from player.control.joint_gains import JointGains
 from player.control.joint_integrator import JointIntegrator, JointIntegratorConfig
 from player.control.reference import WholeBodyReference
-from player.messages import RobotState
+from player.messages import MotorCommand, RobotState
 
 PARTS = ("ik", "terms", "build", "solve", "impedance")  # names of ``timings`` entries
 
@@ -72,6 +73,10 @@ class WholeBodyController:
     Attributes:
         timings: (5,) [s] duration of each part of the last tick, in ``PARTS`` order.
         solution: the QP's optimum of the last tick.
+        command: the motor command of the last tick (reused buffers).
+        tau: (n_act,) [N m or N] the torque that command demands at the measured state,
+            before the drivers clip it.
+        torque_ratio: [-] max |tau| / tau_max of the last tick, before any clip.
     """
 
     robot: RobotModel
@@ -101,6 +106,10 @@ class WholeBodyController:
         self.kp_task[self.act_v], self.kd_task[self.act_v] = task.kp_joint, task.kd_joint
         self.qdd_desired = np.zeros(robot.nv)
         self.tau = np.zeros(n_act)
+        self.torque_ratio = 0.0
+        self.command = MotorCommand.zeros(n_act)
+        self.command.kp[:] = self.kp_imp
+        self.command.kd[:] = self.kd_imp
         self.timings = np.zeros(len(PARTS))
         self._scratch_v = np.zeros(robot.nv)
         self._scratch_act = np.zeros(n_act)
@@ -117,11 +126,11 @@ class WholeBodyController:
         self.integrator.reset(state.q[self.act_q], state.v[self.act_v])
         self._started = True
 
-    def compute(self, state: RobotState, reference: WholeBodyReference) -> np.ndarray:
-        """Motor torques (n_act,) [N m or N] for this tick; the returned buffer is reused.
+    def compute(self, state: RobotState, reference: WholeBodyReference) -> MotorCommand:
+        """The motor command for this tick; the returned object is reused.
 
         Raises:
-            InfeasibleQPError: the QP has no solution this tick (the caller should damp).
+            InfeasibleQPError: the QP has no solution this tick (the caller should hold).
             UnreachableFootError: a foot target that no leg posture reaches.
         """
         if not self._started:
@@ -145,12 +154,18 @@ class WholeBodyController:
         q_act, v_act = q[self.act_q], v[self.act_v]
         integrator = self.integrator
         integrator.step(solution.qdd[self.act_v], q_act, v_act)
+        command = self.command
+        command.q[:] = integrator.q_n
+        command.dq[:] = integrator.v_n
+        command.tau[:] = solution.tau
         tau, scratch = self.tau, self._scratch_act
         np.multiply(self.kp_imp, integrator.q_error, out=tau)  # q^n - q
         np.multiply(self.kd_imp, integrator.v_error, out=scratch)  # v^n - v
         tau += scratch
         tau += solution.tau
-        np.minimum(np.maximum(tau, self._tau_min, out=tau), self.tau_max, out=tau)
+        np.abs(tau, out=scratch)
+        scratch /= self.tau_max
+        self.torque_ratio = float(scratch.max())
         end = clock()
         timings = self.timings
         timings[0] = after_ik - start
@@ -158,7 +173,7 @@ class WholeBodyController:
         timings[2] = after_build - after_terms
         timings[3] = after_solve - after_build
         timings[4] = end - after_solve
-        return tau
+        return command
 
 
 def _as_slice(indices: np.ndarray) -> slice | np.ndarray:

@@ -1,7 +1,8 @@
 r"""``FootholdRegion``: where a foot may land on a tray, and the paper's replanning rules.
 
-Safe set (world x-y): inside the tray circle shrunk by the rim margin, outside the manway
-rectangle grown by a buffer (the paper's 5 cm "red box"):
+Safe set (world x-y): inside the tray circle shrunk by the foothold rim margin
+:math:`\epsilon`, outside the manway rectangle grown by the buffer :math:`\beta` (the
+paper's "red box"); both are :class:`~player.gait.FootstepPlannerConfig` fields:
 
 .. math::
 
@@ -28,10 +29,13 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from player.gait.exceptions import GaitError
+from player.gait.footstep_planner_config import FootstepPlannerConfig
 from player.gait.point import Point
 
 if TYPE_CHECKING:
     from models.column import ColumnGeometry
+
+_CLEARANCE = FootstepPlannerConfig().clearance  # [m] the value lives in FootstepPlannerConfig
 
 
 @dataclass(frozen=True, slots=True)
@@ -40,12 +44,14 @@ class FootholdRegion:
 
     Attributes:
         tray_center_in_world: [m] (2,) tray centre.
-        radius: [m] r_p - epsilon, the circle feet stay within.
+        radius: [m] r_p - epsilon, the circle feet stay within (epsilon the foothold rim
+            margin).
         manway_center_in_world: [m] (2,) manway centre.
         manway_yaw: [rad] world x to the manway's long side.
-        half_length: [m] L_l / 2 + buffer.
-        half_width: [m] L_s / 2 + buffer.
-        clearance: [m] extra distance a foot pushed out of the box is placed beyond it.
+        half_length: [m] L_l / 2 + beta (beta the manway buffer).
+        half_width: [m] L_s / 2 + beta.
+        clearance: [m] extra distance a foot pushed out of the box is placed beyond it
+            (default: :attr:`FootstepPlannerConfig.clearance`).
     """
 
     tray_center_in_world: tuple[float, float]
@@ -54,7 +60,7 @@ class FootholdRegion:
     manway_yaw: float
     half_length: float
     half_width: float
-    clearance: float = 1e-3
+    clearance: float = _CLEARANCE
 
     def __post_init__(self) -> None:
         for name in ("radius", "half_length", "half_width"):
@@ -65,24 +71,46 @@ class FootholdRegion:
 
     @classmethod
     def from_column(
-        cls, column: ColumnGeometry, tray_index: int, rim_margin: float, manway_buffer: float
+        cls,
+        column: ColumnGeometry,
+        tray_index: int,
+        foothold_rim_margin: float,
+        manway_buffer: float,
+        clearance: float = _CLEARANCE,
     ) -> FootholdRegion:
         """Region of tray ``tray_index`` of a ``models.column.ColumnGeometry``.
 
         Args:
-            rim_margin: [m] epsilon, distance kept from the plate's edge.
-            manway_buffer: [m] beta, growth of the manway on every side (paper: 0.05).
+            column: the column geometry.
+            tray_index: the tray.
+            foothold_rim_margin: [m] epsilon, distance the foot centres keep from the
+                plate's edge (:attr:`FootstepPlannerConfig.foothold_rim_margin`).
+            manway_buffer: [m] beta, growth of the manway on every side
+                (:attr:`FootstepPlannerConfig.manway_buffer`).
+            clearance: [m] see :attr:`clearance`.
+
+        Raises:
+            GaitError: The foothold rim margin leaves no tray, or the buffer is negative.
         """
+        if not (math.isfinite(manway_buffer) and manway_buffer >= 0.0):
+            raise GaitError(f"FootholdRegion: manway_buffer must be >= 0, got {manway_buffer}")
+        radius = column.tray_radius - foothold_rim_margin
+        if not (math.isfinite(radius) and radius > 0.0):
+            raise GaitError(
+                f"FootholdRegion: tray_radius {column.tray_radius} m minus foothold_rim_margin "
+                f"{foothold_rim_margin} m must be positive"
+            )
         manway = column.trays[tray_index].manway
         center = column.tray_center_in_world(tray_index)
         hole = column.manway_center_in_world(tray_index)
         return cls(
             (float(center[0]), float(center[1])),
-            column.tray_radius - rim_margin,
+            radius,
             (float(hole[0]), float(hole[1])),
             manway.yaw,
             manway.length / 2 + manway_buffer,
             manway.width / 2 + manway_buffer,
+            clearance,
         )
 
     # ----------------------------------------------------------------- frames

@@ -1,6 +1,10 @@
 r"""``FootstepPlanner``: footholds of the quasi-static gait (paper section III-B).
 
-Called once at the start of each phase (shift the body, then swing one leg)::
+Built once per tray from the column and the robot model (whose legs give the reach)::
+
+    planner = FootstepPlanner.from_column(column, tray_index, robot)
+
+then called once at the start of each phase (shift the body, then swing one leg)::
 
     plan = planner.next_footstep(positions_feet_in_world, position_base_in_world, yaw, nu)
     # shift the CoM over plan.body_shift_target_in_world, then, each tick of the swing:
@@ -19,11 +23,13 @@ safe-filtered base velocity :math:`\nu` (world, [m/s]), phase time
 2. Raibert heuristic. :math:`p^g = \varphi_{td} + R_z(\psi)\, n_i + k\, \nu\, T_{st}/2`, with
    :math:`n_i` the foot under the thigh joint in the base frame and gain :math:`k`.
 3. Safety (:class:`~player.gait.foothold_region.FootholdRegion`): out of the manway box
-   grown by 5 cm, then the paper's scaling into :math:`r_p - \epsilon`.
+   grown by the buffer :math:`\beta`, then the paper's scaling into :math:`r_p - \epsilon`
+   (:math:`\epsilon` the foothold rim margin).
 4. Reachability (:class:`~player.gait.leg_reach.LegReach`) at :math:`\varphi_{td}`: clamp
    onto the reachable annulus; if that breaks safety, the nearest safe point; if that is
-   unreachable, the safe and reachable point nearest :math:`p^g` among samples of the
-   annulus's outer circle, else the current foot (flagged). Safety always wins over reach.
+   unreachable, the safe and reachable point nearest :math:`p^g` among samples of
+   circles about the hip inside the annulus's outer circle, else the current foot
+   (flagged). Safety always wins over reach.
 5. The next phase's triangle (with this foot at its target) is checked for a positive
    margin (``next_support_margin``) so the following swing can be supported.
 """
@@ -36,9 +42,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from models.robot_description import FOOT_RADIUS, LEG_NAMES
+from models.robot_description import LEG_NAMES
 from player.gait.exceptions import GaitError
 from player.gait.foothold_region import FootholdRegion
+from player.gait.footstep_planner_config import FootstepPlannerConfig
 from player.gait.gait_sequence import GaitSequence
 from player.gait.leg_reach import LegReach
 from player.gait.support_triangle import SupportTriangle
@@ -46,49 +53,9 @@ from player.gait.swing_trajectory import SwingTrajectory
 
 if TYPE_CHECKING:
     from models.column import ColumnGeometry
+    from models.robot_model import RobotModel
 
-_FALLBACK_SAMPLES = 72  # points on the reachable circle tried when reach and safety conflict
-
-
-@dataclass(frozen=True, slots=True)
-class FootstepPlannerConfig:
-    """Parameters of the quasi-static footstep planner.
-
-    Attributes:
-        swing_duration: [s] T_swing, one foot in the air.
-        shift_duration: [s] T_shift, body shift before each lift.
-        raibert_gain: [-] k on nu T_stance / 2.
-        apex_height: [m] swing apex above the higher end.
-        manway_buffer: [m] growth of the manway box (the paper's 5 cm red box).
-        rim_margin: [m] epsilon: feet stay within tray_radius - rim_margin.
-        support_margin: [m] m: the body-shift target keeps this distance from the
-            stance triangle's sides.
-        clearance: [m] a foot pushed out of the box lands this far beyond it.
-    """
-
-    swing_duration: float = 0.4
-    shift_duration: float = 0.4
-    raibert_gain: float = 1.0
-    apex_height: float = 0.06
-    manway_buffer: float = 0.05
-    rim_margin: float = 0.05
-    support_margin: float = 0.03
-    clearance: float = 1e-3
-
-    def __post_init__(self) -> None:
-        for name in ("swing_duration", "shift_duration"):
-            if not getattr(self, name) > 0.0:
-                raise GaitError(f"FootstepPlannerConfig.{name}: must be positive")
-        for name in ("raibert_gain", "apex_height", "manway_buffer", "rim_margin",
-                     "support_margin", "clearance"):  # fmt: skip
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0.0):
-                raise GaitError(f"FootstepPlannerConfig.{name}: must be >= 0, got {value}")
-
-    @property
-    def stance_duration(self) -> float:
-        """[s] T_stance = 4 (T_shift + T_swing) - T_swing, a foot's time on the ground."""
-        return 4.0 * (self.shift_duration + self.swing_duration) - self.swing_duration
+__all__ = ["FootstepPlan", "FootstepPlanner", "FootstepPlannerConfig"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -129,41 +96,54 @@ class FootstepPlan:
 
 
 class FootstepPlanner:
-    """Plans each phase of the quasi-static gait on one tray."""
+    """Plans each phase of the quasi-static gait on one tray.
+
+    Attributes:
+        region: the safe footholds of the tray.
+        foot_height_in_world: [m] z of a foot centre standing on the tray.
+        reach: the legs' reach (geometry from the robot model).
+        config: the parameters.
+        sequence: the swing order, at the next leg to swing.
+    """
 
     def __init__(
         self,
         region: FootholdRegion,
         foot_height_in_world: float,
+        reach: LegReach,
         config: FootstepPlannerConfig | None = None,
-        reach: LegReach | None = None,
         first_leg: str = "FL",
     ) -> None:
         self.region = region
         self.foot_height_in_world = float(foot_height_in_world)
+        self.reach = reach
         self.config = config if config is not None else FootstepPlannerConfig()
-        self.reach = reach if reach is not None else LegReach()
         self.sequence = GaitSequence(first_leg)
 
     @classmethod
     def from_column(
         cls,
         column: ColumnGeometry,
-        tray_index: int = 0,
+        tray_index: int,
+        robot: RobotModel,
         config: FootstepPlannerConfig | None = None,
-        reach: LegReach | None = None,
     ) -> FootstepPlanner:
-        """Planner on tray ``tray_index`` of a ``models.column.ColumnGeometry``."""
+        """Planner on tray ``tray_index`` of a ``models.column.ColumnGeometry``.
+
+        Args:
+            column: the column geometry.
+            tray_index: the tray the robot walks on.
+            robot: the ``models.robot_model.RobotModel`` whose legs set the reach, the
+                nominal footholds and the foot radius (so the foot-centre height).
+            config: the parameters (defaults if None).
+        """
         config = config if config is not None else FootstepPlannerConfig()
         region = FootholdRegion.from_column(
-            column, tray_index, config.rim_margin, config.manway_buffer
+            column, tray_index, config.foothold_rim_margin, config.manway_buffer, config.clearance
         )
-        region = FootholdRegion(
-            region.tray_center_in_world, region.radius, region.manway_center_in_world,
-            region.manway_yaw, region.half_length, region.half_width, config.clearance,
-        )  # fmt: skip
-        height = column.trays[tray_index].height + FOOT_RADIUS
-        return cls(region, height, config, reach)
+        reach = LegReach.from_robot_model(robot)
+        height = column.trays[tray_index].height + reach.geometry.foot_radius
+        return cls(region, height, reach, config)
 
     def _reachable(self, leg: int, x: float, y: float, base: np.ndarray, yaw: float) -> bool:
         foot = (x, y, self.foot_height_in_world)
@@ -254,10 +234,12 @@ class FootstepPlanner:
         """Safe and reachable point nearest the goal on the reach circle, else the foot."""
         hip = self.reach.hip_in_world(leg, base, yaw)
         _, outer = self.reach.radii(hip[2] - self.foot_height_in_world, leg)
+        samples, ratios = self.config.fallback_samples, self.config.fallback_radius_ratios
         best, best_distance = None, math.inf
-        for k in range(_FALLBACK_SAMPLES):
-            for radius in (0.98 * outer, 0.75 * outer, 0.5 * outer):
-                angle = 2.0 * math.pi * k / _FALLBACK_SAMPLES
+        for k in range(samples):
+            for ratio in ratios:
+                radius = ratio * outer
+                angle = 2.0 * math.pi * k / samples
                 x, y = hip[0] + radius * math.cos(angle), hip[1] + radius * math.sin(angle)
                 distance = math.hypot(x - gx, y - gy)
                 if (distance < best_distance and self.region.contains((x, y))

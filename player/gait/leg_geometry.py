@@ -1,7 +1,8 @@
-"""``LegGeometry``: the A1 leg dimensions the footstep planner needs (base frame, SI).
+"""``LegGeometry``: the leg dimensions the footstep planner needs (base frame, SI).
 
-Defaults are the A1's, as in its URDF (example-robot-data); :meth:`LegGeometry.from_robot_model`
-reads the same numbers from the pinocchio model and a test checks they agree.
+There are no defaults: :meth:`LegGeometry.from_robot_model` reads every number from the
+robot model (pinocchio joint placements and limits, the foot spheres of the collision
+model), so the planner's geometry is the robot's and nothing is retyped here.
 Leg order is ``models.robot_description.LEG_NAMES``: FL, FR, RL, RR.
 """
 
@@ -9,10 +10,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from models.robot_description import LEG_NAMES
 from player.gait.exceptions import GaitError
+
+if TYPE_CHECKING:
+    from models.robot_model import RobotModel
+
+_SAME_TOLERANCE = 1e-9  # [m or rad] legs whose numbers differ by more are not one geometry
 
 
 @dataclass(frozen=True, slots=True)
@@ -25,25 +33,20 @@ class LegGeometry:
             + for left legs).
         thigh_length: [m] thigh joint to knee.
         calf_length: [m] knee to foot centre.
-        knee_min: [rad] smallest knee bend |q_calf| (the calf joint's upper limit is -0.916).
+        knee_min: [rad] smallest knee bend |q_calf| the calf joint's limits allow.
         knee_max: [rad] largest knee bend.
         foot_radius: [m] radius of the foot sphere.
         hip_roll_limit: [rad] symmetric range of the hip (roll) joint.
     """
 
-    hip_in_base: tuple[tuple[float, float], ...] = (
-        (0.1805, 0.047),
-        (0.1805, -0.047),
-        (-0.1805, 0.047),
-        (-0.1805, -0.047),
-    )
-    hip_offset: tuple[float, ...] = (0.0838, -0.0838, 0.0838, -0.0838)
-    thigh_length: float = 0.2
-    calf_length: float = 0.2
-    knee_min: float = 0.9162978572970231
-    knee_max: float = 2.6965336943312392
-    foot_radius: float = 0.02
-    hip_roll_limit: float = 0.8028514559173915
+    hip_in_base: tuple[tuple[float, float], ...]
+    hip_offset: tuple[float, ...]
+    thigh_length: float
+    calf_length: float
+    knee_min: float
+    knee_max: float
+    foot_radius: float
+    hip_roll_limit: float
 
     def __post_init__(self) -> None:
         if len(self.hip_in_base) != 4 or len(self.hip_offset) != 4:
@@ -52,6 +55,12 @@ class LegGeometry:
             raise GaitError("LegGeometry.thigh_length/calf_length: must be positive")
         if not 0.0 <= self.knee_min < self.knee_max <= math.pi:
             raise GaitError("LegGeometry.knee_min/knee_max: need 0 <= min < max <= pi")
+        if not self.foot_radius >= 0.0:
+            raise GaitError(f"LegGeometry.foot_radius: must be >= 0, got {self.foot_radius}")
+        if not 0.0 < self.hip_roll_limit <= math.pi:
+            raise GaitError(
+                f"LegGeometry.hip_roll_limit: must be in (0, pi], got {self.hip_roll_limit}"
+            )
 
     def leg_length_range(self) -> tuple[float, float]:
         """[m] (shortest, longest) thigh-joint-to-foot distance the knee range allows."""
@@ -68,31 +77,74 @@ class LegGeometry:
         return np.array([x, y + self.hip_offset[leg]])
 
     @classmethod
-    def from_robot_model(cls, robot) -> LegGeometry:
-        """Read the dimensions from a ``models.RobotModel`` (pinocchio joint placements)."""
-        from models import robot_description as rd
+    def from_robot_model(cls, robot: RobotModel) -> LegGeometry:
+        """Read the dimensions from a ``models.robot_model.RobotModel``.
 
+        Hips, thigh offsets and link lengths are the pinocchio joint placements (hip in the
+        trunk, thigh in the hip, knee in the thigh, foot frame in the calf); the knee and
+        hip roll ranges are the joint limits; the foot radius is the collision sphere on
+        each foot frame.
+
+        Raises:
+            GaitError: The model lacks a leg joint or foot sphere, a thigh joint is not
+                purely laterally offset, or the legs' lengths or limits differ.
+        """
         model = robot.model
-        hips, offsets = [], []
-        thigh = calf = 0.0
-        for leg in rd.LEG_NAMES:
-            hip = model.jointPlacements[model.getJointId(f"{leg}_hip_joint")].translation
-            offset = model.jointPlacements[model.getJointId(f"{leg}_thigh_joint")].translation
-            knee = model.jointPlacements[model.getJointId(f"{leg}_calf_joint")].translation
-            foot = model.frames[model.getFrameId(f"{leg}_foot")].placement.translation
+
+        def joint(name: str) -> int:
+            if not model.existJointName(name):
+                raise GaitError(f"LegGeometry.from_robot_model: no joint {name!r} in the model")
+            return model.getJointId(name)
+
+        def limits(joint_id: int) -> tuple[float, float]:
+            i = model.joints[joint_id].idx_q
+            return float(model.lowerPositionLimit[i]), float(model.upperPositionLimit[i])
+
+        hips, offsets, per_leg = [], [], []
+        for leg in LEG_NAMES:
+            hip_id, thigh_id = joint(f"{leg}_hip_joint"), joint(f"{leg}_thigh_joint")
+            calf_id = joint(f"{leg}_calf_joint")
+            foot_name = f"{leg}_foot"
+            if not model.existFrame(foot_name):
+                raise GaitError(f"LegGeometry.from_robot_model: no frame {foot_name!r}")
+            foot_id = model.getFrameId(foot_name)
+            hip = model.jointPlacements[hip_id].translation
+            offset = model.jointPlacements[thigh_id].translation
+            if abs(offset[0]) > _SAME_TOLERANCE or abs(offset[2]) > _SAME_TOLERANCE:
+                raise GaitError(
+                    f"LegGeometry.from_robot_model: {leg}_thigh_joint is not purely lateral "
+                    f"from the hip (offset {offset})"
+                )
+            knee_lower, knee_upper = limits(calf_id)
+            bends = (abs(knee_lower), abs(knee_upper))
+            knee_min = 0.0 if knee_lower <= 0.0 <= knee_upper else min(bends)
+            roll_lower, roll_upper = limits(hip_id)
+            knee = model.jointPlacements[calf_id].translation  # in the thigh joint's frame
+            foot = model.frames[foot_id].placement.translation  # in the calf joint's frame
             hips.append((float(hip[0]), float(hip[1])))
             offsets.append(float(offset[1]))
-            thigh, calf = float(np.linalg.norm(knee)), float(np.linalg.norm(foot))
-        hip_id = model.joints[model.getJointId(f"{rd.LEG_NAMES[0]}_hip_joint")].idx_q
-        calf_id = model.joints[model.getJointId(f"{rd.LEG_NAMES[0]}_calf_joint")].idx_q
-        lower, upper = model.lowerPositionLimit[calf_id], model.upperPositionLimit[calf_id]
-        return cls(
-            hip_in_base=tuple(hips),
-            hip_offset=tuple(offsets),
-            thigh_length=thigh,
-            calf_length=calf,
-            knee_min=float(min(abs(lower), abs(upper))),
-            knee_max=float(max(abs(lower), abs(upper))),
-            foot_radius=rd.FOOT_RADIUS,
-            hip_roll_limit=float(model.upperPositionLimit[hip_id]),
-        )
+            per_leg.append(
+                {
+                    "thigh_length": float(np.linalg.norm(knee)),
+                    "calf_length": float(np.linalg.norm(foot)),
+                    "knee_min": knee_min,
+                    "knee_max": max(bends),
+                    "foot_radius": _foot_sphere_radius(robot, foot_id, foot_name),
+                    "hip_roll_limit": min(-roll_lower, roll_upper),
+                }
+            )
+        for name, value in per_leg[0].items():
+            if any(abs(other[name] - value) > _SAME_TOLERANCE for other in per_leg[1:]):
+                raise GaitError(
+                    f"LegGeometry.from_robot_model: {name} differs between the legs "
+                    f"({[other[name] for other in per_leg]})"
+                )
+        return cls(hip_in_base=tuple(hips), hip_offset=tuple(offsets), **per_leg[0])
+
+
+def _foot_sphere_radius(robot: RobotModel, foot_id: int, foot_name: str) -> float:
+    """[m] radius of the collision sphere attached to the foot frame ``foot_id``."""
+    for geometry in robot.collision_model.geometryObjects:
+        if geometry.parentFrame == foot_id and type(geometry.geometry).__name__ == "Sphere":
+            return float(geometry.geometry.radius)
+    raise GaitError(f"LegGeometry.from_robot_model: no collision sphere on frame {foot_name!r}")

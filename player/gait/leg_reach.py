@@ -11,29 +11,30 @@ is reachable when
     (\rho_{\min} \, d_{\min})^2 \le d^2 \le (\rho_{\max}\, d_{\max})^2,
     \qquad d_{\min,\max} = \sqrt{l_1^2 + l_2^2 + 2 l_1 l_2 \cos q_{\text{knee}}},
 
-with :math:`l_1 = l_2 = 0.2` m, the knee bend between 0.916 and 2.697 rad
-(:math:`d_{\max} = 0.359` m, :math:`d_{\min} = 0.088` m) and the ratios
-:math:`\rho_{\max} = 0.9`, :math:`\rho_{\min} = 1.25` as margins. The hip roll (for a
-foot below the hip)
+with the thigh and calf lengths :math:`l_1, l_2` and the knee bend at the ends of its
+range (all read from the robot model, see :meth:`LegGeometry.from_robot_model`), and the
+ratios :math:`\rho_{\max} \le 1 \le \rho_{\min}` as margins. The hip roll (for a foot
+below the hip)
 
 .. math::
 
     q_r = \operatorname{atan2}(d_y, -d_z) - \arcsin\left(o / \sqrt{d_y^2 + d_z^2}\right)
 
-must stay within :math:`\rho_r` (0.9) of its +-0.80 rad range; at a fixed hip height
-:math:`h = -d_z` the lateral offset is monotone in the roll,
+must stay within the fraction :math:`\rho_r` of its range :math:`\pm q_{\lim}`; at a fixed
+hip height :math:`h = -d_z` the lateral offset is monotone in the roll,
 :math:`d_y(q_r) = (o + h \sin q_r) / \cos q_r`, so this is a band
-:math:`d_y(-\rho_r q_{\lim}) \le d_y \le d_y(\rho_r q_{\lim})` (-0.11 m to 0.35 m for a left
-leg at the nominal 0.25 m). The knee range gives an annulus about the hip's ground
-projection, of outer radius :math:`\sqrt{(\rho_{\max} d_{\max})^2 + o^2 - h^2}` (0.23 m at
-the nominal height). A target outside both is clamped: lateral offset into the band,
-then radially onto the annulus (which keeps it in the band, as the band holds 0).
+:math:`d_y(-\rho_r q_{\lim}) \le d_y \le d_y(\rho_r q_{\lim})`. The knee range gives an
+annulus about the hip's ground projection, of outer radius
+:math:`\sqrt{(\rho_{\max} d_{\max})^2 + o^2 - h^2}`. A target outside both is clamped:
+lateral offset into the band, then radially onto the annulus (which keeps it in the
+band, as the band holds 0).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -41,19 +42,22 @@ from player.gait.exceptions import GaitError
 from player.gait.leg_geometry import LegGeometry
 from player.gait.point import Point
 
+if TYPE_CHECKING:
+    from models.robot_model import RobotModel
+
 
 @dataclass(frozen=True, slots=True)
 class LegReach:
     """Reachable footholds of each leg, for a flat base (roll = pitch = 0).
 
     Attributes:
-        geometry: the leg dimensions.
+        geometry: the leg dimensions (from the robot model: :meth:`from_robot_model`).
         max_extension_ratio: [-] rho_max, fraction of the longest leg span allowed.
         min_extension_ratio: [-] rho_min, multiple of the shortest span required.
         roll_ratio: [-] rho_r, fraction of the hip roll range allowed.
     """
 
-    geometry: LegGeometry = field(default_factory=LegGeometry)
+    geometry: LegGeometry
     max_extension_ratio: float = 0.9
     min_extension_ratio: float = 1.25
     roll_ratio: float = 0.9
@@ -65,6 +69,11 @@ class LegReach:
             raise GaitError("LegReach.min_extension_ratio: must be >= 1")
         if not 0.0 < self.roll_ratio <= 1.0:
             raise GaitError("LegReach.roll_ratio: must be in (0, 1]")
+
+    @classmethod
+    def from_robot_model(cls, robot: RobotModel) -> LegReach:
+        """Reach of the legs of a ``models.robot_model.RobotModel``, default ratios."""
+        return cls(LegGeometry.from_robot_model(robot))
 
     def _local(self, leg: int, foot_in_world, position_base_in_world, yaw: float):
         """(d_x, d_y, d_z) [m]: foot minus hip in the yawed base frame."""

@@ -1,12 +1,12 @@
-"""``LocomotionStack``: the simulated robot, the walker and the whole-body controller, wired.
+"""``LocomotionStack``: the walker (safety filter, gait) and the whole-body controller, wired.
 
-One place that builds the 1 kHz locomotion loop (MuJoCo backend -> safety filter and
-walker -> whole-body controller) so the mission, the tests and the benchmarks run the same
-stack::
+One place that builds the locomotion part of the 1 kHz loop so the mission, the tests and
+the benchmarks run the same stack; the loop itself is :class:`player.runner.Runner`'s and
+the robot is a backend's::
 
-    stack = LocomotionStack.create(column, robot)
-    while ...:
-        state = stack.tick(goal_in_world)
+    stack = LocomotionStack.create(column, robot, tray_index=0, dt=backend.dt)
+    stack.start(state)
+    command = stack.command(state, goal_in_world)     # each tick
 """
 
 from __future__ import annotations
@@ -19,56 +19,56 @@ from models.column import ColumnGeometry
 from models.robot_model import RobotModel
 from player.control import WholeBodyController
 from player.locomotion.walker import QuasiStaticWalker, WalkerConfig
-from player.messages import RobotState
-from player.mujoco_backend import MujocoBackend
+from player.messages import MotorCommand, RobotState
 from player.safety import SafetyFilter, SafetyFilterConfig
 
 
 @dataclass
 class LocomotionStack:
-    """The parts of the loop and the latest measured state.
+    """The walker and the controller of one tray, sharing one control period.
 
     Attributes:
-        backend: the simulated robot.
         walker: safety filter, gait and footstep planner.
         controller: IK, inverse-dynamics QP and impedance.
-        state: the latest measured state.
+        dt: [s] the control period (the backend's).
     """
 
-    backend: MujocoBackend
     walker: QuasiStaticWalker
     controller: WholeBodyController
-    state: RobotState
+    dt: float
+    started: bool = False
 
     @classmethod
     def create(
         cls,
         column: ColumnGeometry,
         robot: RobotModel,
-        tray_index: int = 0,
+        tray_index: int,
+        dt: float,
         filter_config: SafetyFilterConfig | None = None,
         walker_config: WalkerConfig | None = None,
     ) -> LocomotionStack:
-        """Reset the simulated robot on tray ``tray_index`` and start the walker there."""
-        backend = MujocoBackend(column, robot)
-        state = backend.reset()
-        safety = SafetyFilter.from_column(column, tray_index, filter_config)
+        """The stack for tray ``tray_index``, at control period ``dt`` [s]."""
+        safety = SafetyFilter.from_column(column, tray_index, dt, filter_config)
         walker = QuasiStaticWalker(
             robot, column, tray_index, safety, walker_config or WalkerConfig()
         )
-        controller = WholeBodyController(robot, friction=column.friction, dt=backend.dt)
-        controller.reset(state)
-        walker.start(state, backend.dt)
-        return cls(backend, walker, controller, state)
+        controller = WholeBodyController(robot, friction=column.friction, dt=dt)
+        return cls(walker, controller, dt)
 
-    def tick(self, goal_in_world: np.ndarray) -> RobotState:
-        """One control period toward ``goal_in_world`` [m] (2,); returns the new state.
+    def start(self, state: RobotState) -> None:
+        """Start the walk from the measured state: footholds, base point, integrator."""
+        self.controller.reset(state)
+        self.walker.start(state, self.dt)
+        self.started = True
+
+    def command(self, state: RobotState, goal_in_world: np.ndarray) -> MotorCommand:
+        """One control period toward ``goal_in_world`` [m] (2,).
 
         Raises:
-            InfeasibleQPError: the whole-body QP has no solution (the caller should damp).
+            InfeasibleQPError: the whole-body QP has no solution.
             UnreachableFootError: a foot target that no leg posture reaches.
         """
-        reference = self.walker.update(self.state, goal_in_world)
-        tau = self.controller.compute(self.state, reference)
-        self.state = self.backend.step(tau)
-        return self.state
+        if not self.started:
+            self.start(state)
+        return self.controller.compute(state, self.walker.update(state, goal_in_world))

@@ -40,6 +40,7 @@ class WalkerConfig:
 
     base_height: float = 0.27  # [m] trunk origin above the plate's top surface
     arrival_speed: float = 0.005  # [m/s] below this filtered speed the goal counts as reached
+    arrival_tolerance: float = 0.01  # [m] phi this close to the goal, standing: arrived
     settled_foot_error: float = 0.06  # [m] feet this close to nominal: stop stepping
     max_sway: float = 0.05  # [m] if the body would sway further from phi, phi waits
     max_speed: float = 0.028  # [m/s] |nu| the gait's steps can follow (scaled down beyond)
@@ -67,7 +68,7 @@ class QuasiStaticWalker:
         phi: [m] (2,) the filter's base point, world x-y.
         velocity: [m/s] (2,) the command applied to phi: the filter's, scaled to max_speed.
         look_yaw: [rad] yaw of the body relative to its walking heading, applied only while
-            standing (set by the manway search); look_yaw_rate [rad/s] its rate.
+            standing (set with :meth:`look`); look_yaw_rate [rad/s] its rate.
         sway: [m] (2,) body offset from phi.
         footholds: [m] (4, 3) foot-sphere centres of the stance feet (FL, FR, RL, RR).
         stance: (4,) which feet are down.
@@ -86,7 +87,7 @@ class QuasiStaticWalker:
         self.robot = robot
         self.filter = safety_filter
         self.config = config
-        self.planner = FootstepPlanner.from_column(column, tray_index, config.planner)
+        self.planner = FootstepPlanner.from_column(column, tray_index, robot, config.planner)
         self.shift_duration = config.planner.shift_duration  # [s]
         self.swing_duration = config.planner.swing_duration  # [s]
         self.plate_height = column.trays[tray_index].height  # [m]
@@ -174,6 +175,19 @@ class QuasiStaticWalker:
             return False
         error = np.linalg.norm(self.nominal_footholds() - self.footholds[:, :2], axis=1)
         return bool(np.all(error < self.config.settled_foot_error))
+
+    def look(self, yaw: float, yaw_rate: float) -> None:
+        """Turn the standing body by ``yaw`` [rad] from its heading, moving at ``yaw_rate``
+        [rad/s] (the search sweep); ignored while stepping."""
+        self.look_yaw, self.look_yaw_rate = yaw, yaw_rate
+
+    def arrived(self, goal_in_world: np.ndarray) -> bool:
+        """Whether the walk to ``goal_in_world`` [m] (2,) is over: standing, with phi within
+        ``config.arrival_tolerance`` of the goal."""
+        if not self.standing:
+            return False
+        dx, dy = self.phi[0] - goal_in_world[0], self.phi[1] - goal_in_world[1]
+        return math.hypot(dx, dy) < self.config.arrival_tolerance
 
     @property
     def standing(self) -> bool:

@@ -19,6 +19,8 @@ import numpy as np
 from mcap.reader import make_reader
 from mcap.writer import Writer
 
+from player.logging import topics
+
 _NUMBER_ARRAY = {"type": "array", "items": {"type": "number"}}
 
 
@@ -97,7 +99,7 @@ class McapLogger:
 
     def event(self, time: float, text: str, **fields: Any) -> None:
         """Write a mission event (a state change, a relaxed constraint, a fault)."""
-        self.log("/event", time, text=text, **fields)
+        self.log(topics.EVENT, time, text=text, **fields)
 
     def close(self) -> None:
         """Finish the file; safe to call more than once."""

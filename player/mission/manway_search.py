@@ -1,12 +1,13 @@
 """``ManwaySearch``: collect the paper's 100 manway measurements while the robot stands.
 
-Every ``period`` seconds of robot time it takes one depth image from the backend, the
+Every ``period`` seconds of robot time it takes one depth image from the camera, the
 camera pose from the robot's own state (the paper's :math:`R_{P|G}, \\varphi_p`), runs the
 detector, and feeds the accumulator. When the accumulator has its N samples it returns
 the averaged :class:`~player.perception.ManwayEstimate`, or a
 :class:`~player.perception.ManwayNotFound` with the reason (the accumulator gives up after
 a set number of images). The paper's body yaw sweep (+-0.3 rad over 2 s, repeated until
-found) is given by :meth:`sweep` for the caller to apply to the standing body.
+found) is given by :meth:`sweep`; :class:`player.behaviours.SearchManway` applies it to the
+standing body.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from dataclasses import dataclass
 
 from models.column import ColumnGeometry
 from models.robot_model import RobotModel
-from player.backend import Backend
+from player.backends.camera import DepthCamera
 from player.messages import RobotState
 from player.perception import (
     CameraIntrinsics,
@@ -75,12 +76,12 @@ class ManwaySearch:
         amplitude = self.config.sweep_amplitude
         return amplitude * math.sin(phase), amplitude * omega * math.cos(phase)
 
-    def step(self, state: RobotState, backend: Backend) -> ManwayResult | None:
+    def step(self, state: RobotState, camera: DepthCamera) -> ManwayResult | None:
         """Take an image if one is due; return the final result once there is one."""
         if state.time < self._next_time:
             return None
         self._next_time = state.time + self.config.period
-        depth = backend.depth_image()
+        depth = camera.latest_image()
         pose = transform_camera_to_world(self.robot, state.q)
         self.images += 1
         return self.accumulator.add(self.detector.detect(depth, pose, timestamp=state.time))

@@ -1,14 +1,15 @@
 """Perception in the loop: the manway's four vertices from a (simulated) depth camera.
 
-Typical use, in simulation::
+Perception takes a depth image and the camera's intrinsics, never a simulator (images
+come from a backend's :class:`player.backends.DepthCamera`; the MuJoCo one renders them
+and adds Kinect-like noise in ``player.backends``). Typical use::
 
-    renderer = DepthRenderer(model)                      # MuJoCo camera "depth_camera"
-    noise = DepthNoiseModel(renderer.intrinsics, DepthNoiseConfig(), seed=0)
-    detector = ManwayDetector.from_column(renderer.intrinsics, column, tray=0)
+    camera = backend.depth_camera
+    detector = ManwayDetector.from_column(camera.intrinsics, column, tray=0)
     accumulator = ManwayAccumulator.from_column(column, tray=0)
     result = None
     while result is None:                                # e.g. during the search sweep
-        depth = noise.apply(renderer.render(data))
+        depth = camera.latest_image()
         pose = transform_camera_to_world(robot, q)       # the player's own estimate
         result = accumulator.add(detector.detect(depth, pose, timestamp=t))
     if result.found:
@@ -28,8 +29,6 @@ the 1 kHz tick.
 
 from player.perception.camera_intrinsics import CameraIntrinsics
 from player.perception.camera_pose import transform_camera_to_world
-from player.perception.depth_noise import MISSING, DepthNoiseConfig, DepthNoiseModel
-from player.perception.depth_renderer import DepthRenderer
 from player.perception.manway_accumulator import ManwayAccumulator, ManwayAccumulatorConfig
 from player.perception.manway_detector import ManwayDetector, ManwayDetectorConfig
 from player.perception.manway_estimate import ManwayEstimate, ManwayNotFound, ManwayResult
@@ -43,11 +42,7 @@ from player.perception.rectangle_fit import (
 )
 
 __all__ = [
-    "MISSING",
     "CameraIntrinsics",
-    "DepthNoiseConfig",
-    "DepthNoiseModel",
-    "DepthRenderer",
     "ManwayAccumulator",
     "ManwayAccumulatorConfig",
     "ManwayDetector",

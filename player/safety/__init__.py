@@ -1,7 +1,8 @@
 """CBF safety filter of the base velocity command (paper section III-A).
 
-``SafetyFilter.from_column(column, tray_index)`` builds it once; ``solve(phi, xi)`` runs
-every tick in closed form (no cvxpy, no numpy arrays per tick).
+``SafetyFilter.from_column(column, tray_index, dt)`` builds it once (``dt`` [s], the
+backend's control period); ``solve(phi, xi)`` runs every tick in closed form (no cvxpy, no
+numpy arrays per tick).
 """
 
 from player.safety.config import SafetyFilterConfig

@@ -1,4 +1,8 @@
-"""``SafetyFilterConfig``: the tuned numbers of the CBF safety filter, with defaults."""
+"""``SafetyFilterConfig``: the tuned numbers of the CBF safety filter, with defaults.
+
+The control period is not one of them: :class:`player.safety.SafetyFilter` takes it as
+``dt`` from the caller (the backend's), so it has one home.
+"""
 
 from __future__ import annotations
 
@@ -22,11 +26,8 @@ class SafetyFilterConfig:
         manway_margin_long: [m] rho_l, the robot's half-size added to the manway's half
             length before the ellipse is fitted (see :mod:`player.safety.manway_barrier`).
         manway_margin_short: [m] rho_s, the same across the manway.
-        rim_margin: [m] epsilon of h2: the base stays within tray_radius - rim_margin.
-        sampling_period: [s] T, period at which the command is held. If positive, h2's
-            condition is tightened by delta = T |nu|_max^2 / alpha_2 [m^2] so that the
-            sampled closed loop keeps h2 >= 0 exactly (h1, being convex, needs no margin);
-            0 gives the paper's continuous-time condition.
+        base_rim_margin: [m] epsilon of h2: the base point stays within
+            tray_radius - base_rim_margin of the tray centre.
         enable_manway: whether h1 is enforced at start (switchable per mission phase).
         enable_rim: whether h2 is enforced at start.
     """
@@ -39,8 +40,7 @@ class SafetyFilterConfig:
     velocity_max: tuple[float, float] = (0.1, 0.1)
     manway_margin_long: float = 0.05
     manway_margin_short: float = 0.05
-    rim_margin: float = 0.20
-    sampling_period: float = 1e-3
+    base_rim_margin: float = 0.20
     enable_manway: bool = True
     enable_rim: bool = True
 
@@ -55,7 +55,7 @@ class SafetyFilterConfig:
         for name in ("gain_x", "gain_y", "alpha_manway", "alpha_rim"):
             if getattr(self, name) <= 0.0:
                 raise SafetyFilterError(f"SafetyFilterConfig.{name}: must be positive")
-        for name in ("manway_margin_long", "manway_margin_short", "rim_margin", "sampling_period"):
+        for name in ("manway_margin_long", "manway_margin_short", "base_rim_margin"):
             if getattr(self, name) < 0.0:
                 raise SafetyFilterError(f"SafetyFilterConfig.{name}: must be >= 0")
         for axis in range(2):
@@ -64,16 +64,10 @@ class SafetyFilterConfig:
                     "SafetyFilterConfig.velocity_min/velocity_max: the box must contain 0 "
                     f"(axis {axis}: [{self.velocity_min[axis]}, {self.velocity_max[axis]}])"
                 )
-        if self.sampling_period * max(self.alpha_manway, self.alpha_rim) > 1.0:
-            raise SafetyFilterError(
-                "SafetyFilterConfig.sampling_period: alpha * T must be <= 1 for the sampled "
-                "loop to stay safe"
-            )
 
     @property
-    def rim_sampling_margin(self) -> float:
-        """delta [m^2] subtracted from h2 in its condition (0 when sampling_period is 0)."""
-        speed2 = max(self.velocity_min[0] ** 2, self.velocity_max[0] ** 2) + max(
+    def speed_max_squared(self) -> float:
+        """|nu|_max^2 [m^2/s^2], the largest squared speed the velocity box allows."""
+        return max(self.velocity_min[0] ** 2, self.velocity_max[0] ** 2) + max(
             self.velocity_min[1] ** 2, self.velocity_max[1] ** 2
         )
-        return self.sampling_period * speed2 / self.alpha_rim

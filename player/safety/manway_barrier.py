@@ -116,7 +116,8 @@ class ManwayBarrier:
 
         Raises:
             SafetyFilterError: The vertices are not a rectangle (degenerate, unordered or
-                sides mismatched by more than 5 %) or a margin is negative.
+                sides mismatched by more than ``_RECTANGLE_TOLERANCE``) or a margin is
+                negative.
         """
         v = np.asarray(vertices_in_world, dtype=float)
         if v.shape != (4, 2) or not np.all(np.isfinite(v)):

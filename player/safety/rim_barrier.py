@@ -40,6 +40,12 @@ class RimBarrier:
     ) -> RimBarrier:
         """Circle of radius ``tray_radius - margin`` [m] about the tray centre [m] (2,).
 
+        Args:
+            center_in_world: [m] (2,) tray centre.
+            tray_radius: [m] r_p, the plate radius.
+            margin: [m] epsilon, the distance the base point keeps from the plate's edge
+                (:attr:`SafetyFilterConfig.base_rim_margin`).
+
         Raises:
             SafetyFilterError: The margin leaves no room (radius <= 0) or a value is not finite.
         """
@@ -47,7 +53,8 @@ class RimBarrier:
         center = np.array(center_in_world, dtype=float).reshape(2)
         if not (math.isfinite(radius) and radius > 0.0 and np.all(np.isfinite(center))):
             raise SafetyFilterError(
-                f"RimBarrier: tray_radius {tray_radius} m minus margin {margin} m must be positive"
+                f"RimBarrier: tray_radius {tray_radius} m minus base rim margin {margin} m must be "
+                "positive"
             )
         center.setflags(write=False)
         return cls(center, float(radius))

@@ -14,8 +14,19 @@ Each tick, with the goal :math:`\xi`:
     \nabla h_2^\top \nu \ge -\alpha_2 (h_2 - \delta),
 
 with :math:`h_1` the manway ellipse (:mod:`player.safety.manway_barrier`), :math:`h_2` the
-rim circle (:mod:`player.safety.rim_barrier`) and :math:`\delta` the sampled-data margin of
-:class:`SafetyFilterConfig` (0 reproduces the paper exactly).
+rim circle (:mod:`player.safety.rim_barrier`) and :math:`\delta` the sampled-data margin
+
+.. math::
+
+    \delta = \frac{\Delta t\, \|\nu\|_{\max}^2}{\alpha_2},
+
+with :math:`\Delta t` the control period ``dt`` at which the command is held (the
+backend's, given by the caller). A zero-order hold over :math:`\Delta t` gives
+:math:`h_2^+ = h_2 + \Delta t \nabla h_2^\top \nu - \Delta t^2 \|\nu\|^2 \ge
+(1 - \alpha_2 \Delta t)\, h_2`, so the sampled loop keeps :math:`h_2 \ge 0` exactly when
+:math:`\alpha_2 \Delta t \le 1`; :math:`h_1`, convex, gives
+:math:`h_1^+ \ge (1 - \alpha_1 \Delta t)\, h_1` with no margin. ``dt = 0`` gives the
+paper's continuous-time condition exactly.
 
 Priority: falling into the manway drops the robot onto the tray below, whereas the rim is
 the column wall, so :math:`h_1` ranks above :math:`h_2`. When the box cannot satisfy both
@@ -24,7 +35,8 @@ a CBF is switched back on), :math:`h_1` is kept (or its violation minimised), th
 :math:`h_2`'s violation is minimised, then the distance to the reference
 (:mod:`player.safety.planar_qp`). The result says so and counters count it.
 
-Use, each tick::
+Use: build once with the backend's control period, ``SafetyFilter.from_column(column,
+tray_index, backend.dt)``, then each tick::
 
     result = safety_filter.solve(position_base_in_world[:2], goal_in_world)
     nu = (result.velocity_x, result.velocity_y)  # [m/s] world
@@ -41,6 +53,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 
 from player.safety.config import SafetyFilterConfig
+from player.safety.exceptions import SafetyFilterError
 from player.safety.manway_barrier import ManwayBarrier
 from player.safety.planar_qp import solve_planar_cbf_qp
 from player.safety.rim_barrier import RimBarrier
@@ -91,6 +104,7 @@ class SafetyFilter:
 
     Attributes:
         config: the parameters.
+        dt: [s] the control period at which each command is held.
         manway: the h1 barrier, or None before the manway is known.
         rim: the h2 barrier, or None.
         solve_count: ticks solved.
@@ -100,17 +114,39 @@ class SafetyFilter:
 
     def __init__(
         self,
+        dt: float,
         config: SafetyFilterConfig | None = None,
         manway: ManwayBarrier | None = None,
         rim: RimBarrier | None = None,
     ) -> None:
+        """Filter with the given barriers (either may be set later).
+
+        Args:
+            dt: [s] control period at which the command is held (the backend's ``dt``);
+                0 gives the continuous-time conditions.
+            config: the parameters (defaults if None).
+            manway: the h1 barrier, or None.
+            rim: the h2 barrier, or None.
+
+        Raises:
+            SafetyFilterError: ``dt`` is negative, not finite, or too long for the class-K
+                slopes (alpha * dt > 1).
+        """
         self.config = config if config is not None else SafetyFilterConfig()
         c = self.config
+        if isinstance(dt, bool) or not (math.isfinite(dt) and dt >= 0.0):
+            raise SafetyFilterError(f"SafetyFilter dt: must be a finite time >= 0 [s], got {dt!r}")
+        if dt * max(c.alpha_manway, c.alpha_rim) > 1.0:
+            raise SafetyFilterError(
+                f"SafetyFilter dt: alpha * dt must be <= 1 for the sampled loop to stay safe "
+                f"(dt = {dt} s, alpha_manway = {c.alpha_manway} 1/s, alpha_rim = {c.alpha_rim} 1/s)"
+            )
+        self.dt = float(dt)
         self._gain_x, self._gain_y = c.gain_x, c.gain_y
         self._alpha_1, self._alpha_2 = c.alpha_manway, c.alpha_rim
         self._lo_x, self._lo_y = c.velocity_min
         self._hi_x, self._hi_y = c.velocity_max
-        self._delta_2 = c.rim_sampling_margin
+        self._delta_2 = self.dt * c.speed_max_squared / c.alpha_rim
         self._enable_manway, self._enable_rim = c.enable_manway, c.enable_rim
         self.manway: ManwayBarrier | None = None
         self.rim: RimBarrier | None = None
@@ -124,9 +160,20 @@ class SafetyFilter:
 
     @classmethod
     def from_column(
-        cls, column: ColumnGeometry, tray_index: int = 0, config: SafetyFilterConfig | None = None
+        cls,
+        column: ColumnGeometry,
+        tray_index: int,
+        dt: float,
+        config: SafetyFilterConfig | None = None,
     ) -> SafetyFilter:
-        """Filter for tray ``tray_index`` of a ``models.column.ColumnGeometry``."""
+        """Filter for tray ``tray_index`` of a ``models.column.ColumnGeometry``.
+
+        Args:
+            column: the column geometry.
+            tray_index: the tray the robot stands on.
+            dt: [s] control period at which the command is held (the backend's ``dt``).
+            config: the parameters (defaults if None).
+        """
         config = config if config is not None else SafetyFilterConfig()
         manway = ManwayBarrier.from_vertices(
             column.manway_vertices_in_world(tray_index),
@@ -134,9 +181,16 @@ class SafetyFilter:
             config.manway_margin_short,
         )
         rim = RimBarrier.from_tray(
-            column.tray_center_in_world(tray_index)[:2], column.tray_radius, config.rim_margin
+            column.tray_center_in_world(tray_index)[:2],
+            column.tray_radius,
+            config.base_rim_margin,
         )
-        return cls(config, manway, rim)
+        return cls(dt, config, manway, rim)
+
+    @property
+    def rim_sampling_margin(self) -> float:
+        """delta [m^2] = dt |nu|_max^2 / alpha_2, subtracted from h2 in its condition."""
+        return self._delta_2
 
     # ------------------------------------------------------------------ configuration
     def set_manway_barrier(self, manway: ManwayBarrier | None) -> None:

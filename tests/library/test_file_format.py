@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
+import re
 import zipfile
 
 import numpy as np
@@ -332,3 +334,249 @@ def test_save_creates_a_missing_output_directory(tmp_path, trajectory):
     path = library.save(trajectory, tmp_path / "out" / "lib")
     assert path == tmp_path / "out" / "lib" / "down.npz"
     assert library.available(tmp_path / "out" / "lib") == ("down",)
+
+
+# ------------------------------------------------------------- the remaining refusals
+MISSING_FIELD = object()  # marks a metadata field removed rather than replaced
+
+
+def _edit_field(document: dict, dotted: str, value: object) -> None:
+    """Set (or remove, for MISSING_FIELD) ``document["a"]["b"]`` for ``dotted = "a.b"``."""
+    *parents, key = dotted.split(".")
+    target = document
+    for parent in parents:
+        target = target[parent]
+    if value is MISSING_FIELD:
+        target.pop(key)
+    else:
+        target[key] = value
+
+
+@pytest.mark.parametrize(
+    ("dotted", "value"),
+    [
+        ("name", 7),
+        ("name", MISSING_FIELD),
+        ("kind", None),
+        ("robot_hash", ["ab"]),
+        ("code_version", 1.5),
+        ("created", 20240101),
+        ("notes", False),
+        ("geometry", "0.5588 m"),
+        ("geometry.tray_spacing", "22 in"),
+        ("geometry.manway_width", MISSING_FIELD),
+        ("solver", []),
+        ("solver.status", 0),
+        ("solver.iterations", 42.0),
+        ("solver.iterations", True),
+        ("solver.objective", "1/3"),
+        ("solver.max_constraint_violation", None),
+        ("solver.solve_time", True),
+        ("contact_names", "FL_foot"),
+        ("frame", 0),
+        ("arrays", []),
+    ],
+)
+def test_a_metadata_field_of_the_wrong_type_is_named(tmp_path, trajectory, dotted, value):
+    path = library.save(trajectory, tmp_path)
+    rewrite_metadata(path, lambda doc: _edit_field(doc, dotted, value))
+    *parents, key = dotted.split(".")
+    where = "".join(f"{p}." for p in parents)
+    with pytest.raises(CorruptFileError) as error:
+        library.load(path)
+    message = str(error.value)
+    assert message.startswith(f"{path}: metadata field {where}{key!r} missing or not "), message
+    shown = None if value is MISSING_FIELD else value
+    assert message.endswith(f": {shown!r}"), message
+
+
+def test_a_file_of_another_format_is_refused(tmp_path, trajectory):
+    path = library.save(trajectory, tmp_path)
+    rewrite_metadata(path, lambda doc: doc.update(format="some other format"))
+    with pytest.raises(CorruptFileError, match=r"down\.npz: not a trajectory file \(format"):
+        library.load(path)
+
+
+def test_other_contact_names_are_refused(tmp_path, trajectory):
+    path = library.save(trajectory, tmp_path)
+    swapped = [library.CONTACT_NAMES[1], library.CONTACT_NAMES[0], *library.CONTACT_NAMES[2:]]
+    rewrite_metadata(path, lambda doc: doc.update(contact_names=swapped))
+    with pytest.raises(InvalidTrajectoryError, match=r"down\.npz: contact_names \('FR_foot'"):
+        library.load(path)
+
+
+def test_a_file_in_another_frame_is_refused(tmp_path, trajectory):
+    path = library.save(trajectory, tmp_path)
+    rewrite_metadata(path, lambda doc: doc.update(frame="world:tray0"))
+    with pytest.raises(
+        InvalidTrajectoryError, match=r"down\.npz: frame 'world:tray0', expected 'manway'"
+    ):
+        library.load(path)
+
+
+def test_save_refuses_a_trajectory_in_another_frame(tmp_path, trajectory):
+    with pytest.raises(library.FrameError, match=r"in frame 'world:tray0'.*'manway'"):
+        library.save(dataclasses.replace(trajectory, frame="world:tray0"), tmp_path)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_save_refuses_another_schema_version(tmp_path, trajectory):
+    meta = dataclasses.replace(trajectory.metadata, schema_version=library.SCHEMA_VERSION + 1)
+    with pytest.raises(SchemaVersionError, match=r"down\.npz: metadata says schema version"):
+        library.save(dataclasses.replace(trajectory, metadata=meta), tmp_path)
+    assert list(tmp_path.iterdir()) == []
+
+
+def replace_arrays(path, **arrays: np.ndarray) -> None:
+    """Replace array members of a file and their recorded dtype, shape and checksum (a
+    well-formed file whose contents are wrong, not a corrupt one)."""
+    with np.load(path) as archive:
+        members = {k: archive[k] for k in archive.files}
+    document = json.loads(members["metadata"].tobytes())
+    for key, array in arrays.items():
+        members[key] = array
+        document["arrays"][key] = {
+            "dtype": array.dtype.str,
+            "shape": list(array.shape),
+            "sha256": hashlib.sha256(np.ascontiguousarray(array).tobytes()).hexdigest(),
+        }
+    members["metadata"] = np.frombuffer(json.dumps(document).encode(), dtype=np.uint8)
+    np.savez_compressed(path, **members)
+
+
+def test_replace_arrays_keeps_a_file_valid(tmp_path, trajectory):
+    """The helper below is no refusal by itself: rewriting an array as it was loads."""
+    path = library.save(trajectory, tmp_path)
+    replace_arrays(path, phase_times=trajectory.schedule.times(), v=trajectory.v.copy())
+    assert_identical(trajectory, library.load(path))
+
+
+@pytest.mark.parametrize(
+    ("key", "bad"),
+    [
+        ("phase_times", lambda times, mask: times.astype(np.float32)),
+        ("phase_times", lambda times, mask: np.hstack([times, times[:, :1]])),
+        ("phase_times", lambda times, mask: times[:-1]),
+        ("phase_times", lambda times, mask: times.ravel()),
+        ("phase_contacts", lambda times, mask: mask.astype(np.uint8)),
+        ("phase_contacts", lambda times, mask: mask[:, :-1]),
+        ("phase_contacts", lambda times, mask: mask[None]),
+    ],
+)
+def test_malformed_phase_arrays_are_named(tmp_path, trajectory, key, bad):
+    path = library.save(trajectory, tmp_path)
+    times = trajectory.schedule.times()
+    mask = trajectory.schedule.active_mask()
+    replace_arrays(path, **{key: np.ascontiguousarray(bad(times, mask))})
+    with pytest.raises(
+        InvalidTrajectoryError, match=r"down\.npz: phase_times .* and phase_contacts .*: expected"
+    ):
+        library.load(path)
+
+
+def _with_nan(times: np.ndarray, index: tuple[int, int]) -> np.ndarray:
+    out = times.copy()
+    out[index] = np.nan
+    return out
+
+
+@pytest.mark.parametrize(
+    ("times", "expected"),
+    [
+        (lambda t: t[:0], r"schedule: no contact phase"),
+        (lambda t: _with_nan(t, (1, 1)), r"schedule: phase 1: non-finite time"),
+        (lambda t: t[:, ::-1].copy(), r"schedule: phase 0: starts at .* not before its end"),
+    ],
+)
+def test_bad_phase_times_are_named(tmp_path, trajectory, times, expected):
+    path = library.save(trajectory, tmp_path)
+    new_times = np.ascontiguousarray(times(trajectory.schedule.times()))
+    mask = trajectory.schedule.active_mask()[: new_times.shape[0]]
+    replace_arrays(path, phase_times=new_times, phase_contacts=np.ascontiguousarray(mask))
+    with pytest.raises(InvalidTrajectoryError, match=rf"down\.npz: {expected}"):
+        library.load(path)
+
+
+def test_a_missing_or_extra_array_member_is_corrupt(tmp_path, trajectory):
+    path = library.save(trajectory, tmp_path)
+    with np.load(path) as archive:
+        members = {k: archive[k] for k in archive.files}
+    np.savez_compressed(path, **{k: a for k, a in members.items() if k != "tau"})
+    with pytest.raises(CorruptFileError, match=r"down\.npz: expected arrays .*file holds"):
+        library.load(path)
+    np.savez_compressed(path, **members, extra=np.zeros(3))
+    with pytest.raises(CorruptFileError, match=r"down\.npz: expected arrays .*'extra'"):
+        library.load(path)
+
+
+@pytest.mark.parametrize("key", ARRAYS)
+@pytest.mark.parametrize("dtype", [np.float32, np.int64])
+def test_a_knot_array_of_another_dtype_is_named(tmp_path, trajectory, key, dtype):
+    bad = getattr(trajectory, key).astype(dtype)
+    path = save_raw(tmp_path, trajectory, **{key: bad})
+    with pytest.raises(
+        InvalidTrajectoryError,
+        match=rf"down\.npz: {key}: expected a float64 array, got {np.dtype(dtype).name}",
+    ):
+        library.load(path)
+
+
+@pytest.mark.parametrize(
+    ("key", "index"),
+    [("t", (4,)), ("v", (3, 2)), ("tau", (0, 5)), ("contact_forces", (7, 4, 2))],
+)
+def test_nan_in_every_knot_array_is_named(tmp_path, trajectory, key, index):
+    bad = getattr(trajectory, key).copy()
+    bad[index] = np.nan
+    path = save_raw(tmp_path, trajectory, **{key: bad})
+    where = re.escape(str(index))
+    with pytest.raises(
+        InvalidTrajectoryError, match=rf"down\.npz: {key}: non-finite value nan at index {where}"
+    ):
+        library.load(path)
+
+
+@pytest.mark.parametrize(
+    ("key", "reshape"),
+    [
+        ("t", lambda a: a[:, None]),
+        ("q", lambda a: a.ravel()),
+        ("contact_forces", lambda a: a.reshape(a.shape[0], -1)),
+    ],
+)
+def test_a_knot_array_with_the_wrong_dimensions_is_named(tmp_path, trajectory, key, reshape):
+    path = save_raw(
+        tmp_path, trajectory, **{key: np.ascontiguousarray(reshape(getattr(trajectory, key)))}
+    )
+    with pytest.raises(InvalidTrajectoryError, match=rf"down\.npz: {key}: expected \d dimensions"):
+        library.load(path)
+
+
+def test_too_few_knots_or_base_columns_are_named(tmp_path, trajectory):
+    one = {k: getattr(trajectory, k)[:1].copy() for k in ARRAYS}
+    with pytest.raises(InvalidTrajectoryError, match=r"down\.npz: t: need at least 2 knots"):
+        library.load(save_raw(tmp_path, trajectory, **one))
+    meta = dataclasses.replace(trajectory.metadata, robot_hash="0" * 64)
+    narrow = save_raw(tmp_path, trajectory, q=trajectory.q[:, :6].copy(), metadata=meta)
+    with pytest.raises(InvalidTrajectoryError, match=r"down\.npz: q .* too few columns"):
+        library.load(narrow, robot_hash="0" * 64)
+
+
+def test_a_name_outside_the_pattern_is_refused(tmp_path, trajectory):
+    meta = dataclasses.replace(trajectory.metadata, name="Down")
+    with pytest.raises(InvalidTrajectoryError, match=r"name 'Down' must match"):
+        library.save(dataclasses.replace(trajectory, metadata=meta), tmp_path)
+    path = tmp_path / "down.npz"
+    write_unvalidated(dataclasses.replace(trajectory, metadata=meta), path)
+    with pytest.raises(InvalidTrajectoryError, match=r"down\.npz: name 'Down' must match"):
+        library.load(path)
+
+
+def test_an_unknown_contact_in_the_schedule_is_named(tmp_path, trajectory):
+    phases = trajectory.schedule.phases
+    odd = dataclasses.replace(phases[1], active=phases[1].active | {"tail"})
+    schedule = library.ContactSchedule(phases=(phases[0], odd, phases[2]))
+    with pytest.raises(
+        InvalidTrajectoryError, match=r"schedule: phase 1: unknown contacts \['tail'\]"
+    ):
+        library.save(dataclasses.replace(trajectory, schedule=schedule), tmp_path)

@@ -1,4 +1,4 @@
-"""The robot stands on the top tray in MuJoCo under a joint PD stand controller."""
+"""The robot stands on the top tray in MuJoCo under the joint-impedance hold."""
 
 import mujoco
 import numpy as np
@@ -8,19 +8,20 @@ from models import robot_description as rd
 from models.column import default_column
 from models.mujoco_scene import build_scene
 from models.robot_model import RobotModel, base_roll_pitch
-from player.mujoco_backend import MujocoBackend
-from player.stand_controller import StandController
+from player.backends import MujocoBackend
+from player.behaviours import Hold
 
 
 def test_stands_still_for_five_seconds():
     robot = RobotModel()
     backend = MujocoBackend(default_column(), robot)
-    state = backend.reset()
-    controller = StandController(robot, state.q.copy())
+    state = backend.reset().true_state
+    hold = Hold(robot)
+    hold.start(state, backend.dt)
     height0 = state.q[2]
     worst_tilt = 0.0
     for _ in range(int(round(5.0 / backend.dt))):
-        state = backend.step(controller.torques(state.q, state.v))
+        state = backend.step(hold.tick(state)).true_state
         worst_tilt = max(worst_tilt, *map(abs, base_roll_pitch(state.q)))
 
     assert abs(state.q[2] - height0) < 0.01

@@ -13,12 +13,14 @@ from player.logging import read_log
 
 def test_unknown_trajectory_is_refused_by_name(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["transition", "sideways"]) == 2
-    assert "no trajectory named 'sideways'" in capsys.readouterr().out
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and "no trajectory named 'sideways'" in err
+    assert err.count("\n") == 1 and "Traceback" not in err
 
 
 def test_a_tray_without_a_tray_below_is_refused(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["transition", "down", "--tray", "2"]) == 2
-    assert "needs a tray below it" in capsys.readouterr().out
+    assert "tray: 2: a transition needs a tray below it" in capsys.readouterr().err
 
 
 @pytest.mark.slow

@@ -1,36 +1,48 @@
-"""TransitionPlayback: PD on the library trajectory plus its optimised torque."""
+"""PlayTrajectory: PD on the library trajectory plus its optimised torque."""
 
 import numpy as np
 import pytest
 
 import library
 from models import RobotModel, default_column
+from player.behaviours import TRANSITION_GAINS, PlayTrajectory, Status
 from player.control import JointGains
 from player.messages import RobotState
-from player.transition_playback import TRANSITION_GAINS, TransitionPlayback
 
 
 def test_on_the_trajectory_the_command_is_the_optimised_torque():
     robot = RobotModel()
-    play = TransitionPlayback(robot, default_column(), library.load("down"), 0)
-    for fraction in (0.0, 0.37, 1.0):
-        elapsed = fraction * play.duration
-        k = int(np.argmin(np.abs(play.trajectory.t - (play.trajectory.start_time + elapsed))))
-        elapsed = play.trajectory.t[k] - play.trajectory.start_time
-        state = RobotState(elapsed, play.trajectory.q[k].copy(), play.trajectory.v[k].copy())
-        tau = play.command(state, elapsed)
-        expected = np.clip(play.trajectory.tau[k], -robot.tau_max, robot.tau_max)
-        assert np.allclose(tau, expected, atol=1e-9)
+    play = PlayTrajectory(robot, default_column(), library.load("down"), 0)
+    dt = 0.001
+    play.start(RobotState(0.0, *play.initial_state()), dt)
+    trajectory = play.trajectory
+    sampler = library.TrajectorySampler(trajectory)  # an independent one
+    q_d, v_d, tau_ff = sampler.buffers()
+    for tick in range(int(round(play.duration / dt))):
+        sampler.sample(trajectory.start_time + tick * dt, q_d, v_d, tau_ff)
+        state = RobotState(tick * dt, q_d.copy(), v_d.copy())  # on the plan
+        command = play.tick(state)
+        assert command is not None
+        np.testing.assert_allclose(command.tau, tau_ff, atol=1e-9)
+        np.testing.assert_allclose(play.controller.tau, tau_ff, atol=1e-9)  # no PD correction
     assert play.max_joint_error < 1e-12
+    np.testing.assert_allclose(play.tick(state).tau, trajectory.tau[-1], atol=1e-9)
+    held = 0
+    while play.tick(state) is not None:  # the last knot held, then done
+        held += 1
+    assert abs(held * dt - play.config.settle) <= 2 * dt
+    assert play.status is Status.DONE
 
 
 def test_a_joint_error_is_corrected_with_the_transition_gains():
     robot = RobotModel()
-    play = TransitionPlayback(robot, default_column(), library.load("down"), 0)
+    play = PlayTrajectory(robot, default_column(), library.load("down"), 0)
     q, v = play.initial_state()
     index = robot.joint_q_index("FL_calf_joint")
     q[index] -= 0.01  # [rad] the calf lags its reference
-    tau = play.command(RobotState(0.0, q, v), 0.0)
+    play.start(RobotState(0.0, q, v), 0.001)
+    play.tick(RobotState(0.0, q, v))
+    tau = play.controller.tau
     act = list(robot.actuated_joint_names).index("FL_calf_joint")
     assert tau[act] - play.trajectory.tau[0][act] == pytest.approx(TRANSITION_GAINS.kp * 0.01)
     kp, _ = JointGains(kp=1.0, kp_arm=2.0, kp_linear=3.0).vectors(robot)

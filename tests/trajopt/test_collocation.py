@@ -13,6 +13,7 @@ from models import RobotModel, default_column
 from models.robot_description import FOOT_FRAMES, FOOT_RADIUS, WHEEL_RADIUS
 from trajopt.collision_spheres import COLLISION_SPHERES
 from trajopt.exceptions import ScheduleError, TrajoptError
+from trajopt.guess import constant_guess
 from trajopt.knot_functions import CONTACTS, KnotFunctions
 from trajopt.scene import (
     PLATE_SOLIDS,
@@ -171,3 +172,20 @@ def test_a_contact_ball_is_exempt_only_from_the_plate_it_touches() -> None:
         PLATE_SOLIDS.index("lower") * n + sphere_index("RR_calf_3"),
     }
     assert free == expected
+
+
+def test_the_force_scale_is_the_weight_under_the_models_gravity() -> None:
+    """Gravity has one home, the robot model: the NLP's force scale and the constant
+    guess's contact forces follow it."""
+    moon = RobotModel()
+    moon.model.gravity = pin.Motion(np.array([0.0, 0.0, -1.62]), np.zeros(3))  # [m/s^2]
+    knots = KnotFunctions(moon)
+    mass = pin.computeTotalMass(moon.model)
+    assert knots.gravity == pytest.approx(1.62, abs=1e-15)
+    assert knots.weight == pytest.approx(mass * 1.62, rel=1e-12)
+    phase = Phase("stand", {f: "upper" for f in FOOT_FRAMES}, n_intervals=2)
+    guess = constant_guess(knots, (phase,), moon.standing_configuration())
+    np.testing.assert_allclose(guess.forces[0][:, :, 2].sum(axis=1), mass * 1.62, rtol=1e-12)
+    q = moon.standing_configuration()
+    residual = knots.dynamics_residual(q, np.zeros(moon.nv), np.zeros(moon.nv), 0, 0)
+    np.testing.assert_allclose(np.asarray(residual).ravel()[2], knots.weight, rtol=1e-9)

@@ -16,13 +16,16 @@ from trajopt.hessian import lagrangian_hessian
 from trajopt.knot_functions import KnotFunctions
 from trajopt.pipeline import keyframe_phases
 from trajopt.scene import ManwayScene
-from trajopt.transitions import coarse, transition_specs
+from trajopt.transitions import down_phases, transition_specs
 
 
 def _problem(robot: RobotModel, knots: KnotFunctions, cover: str, static: bool):
-    """The first two phases of *down* (reach, load the wheel), 4 intervals or keyframes."""
-    down = transition_specs(n_phases=2)["down"]
-    phases = keyframe_phases(down.phases) if static else coarse(down.phases, 0.5)
+    """Every phase of *down*: its keyframes, or two intervals per phase (the fewest with a
+    knot inside each phase), so every contact set's exemptions are in the clearance rows."""
+    down = transition_specs()["down"]
+    two_intervals = tuple(p.with_intervals(2) for p in down.phases)
+    phases = keyframe_phases(down.phases) if static else two_intervals
+    assert [p.name for p in phases] == [p.name for p in down_phases()]
     config = CollocationConfig() if cover == "fine" else CollocationConfig().rough()
     start = "ready" if static else "fixed"
     return build_transition_problem(
@@ -40,7 +43,14 @@ def _casadi_hessian(problem: TransitionProblem) -> cs.Function:
     return cs.Function("reference", [x, p, lam_f, lam_g], [hessian])
 
 
-@pytest.mark.parametrize(("cover", "static"), [("fine", False), ("rough", False), ("rough", True)])
+@pytest.mark.parametrize(
+    ("cover", "static"),
+    [
+        ("fine", False),  # the stages that use it
+        pytest.param("rough", False, marks=pytest.mark.slow),  # ~30 s, the same code paths
+        ("rough", True),
+    ],
+)
 def test_the_block_hessian_is_casadis_hessian(
     robot: RobotModel, knots: KnotFunctions, cover: str, static: bool
 ) -> None:

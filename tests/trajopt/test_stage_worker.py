@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import os
 import signal
+import sys
+import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -83,3 +86,35 @@ def test_closing_an_unused_stage_ends_its_child(spec: StageSpec) -> None:
     stage = BackgroundStage(spec)
     stage.close()
     assert not stage.running
+
+
+def _catches_sigint(pid: int) -> bool | None:
+    """Whether process ``pid`` has a handler for SIGINT (None once it is gone)."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return None
+    caught = next(line for line in status.splitlines() if line.startswith("SigCgt:"))
+    return bool(int(caught.split()[1], 16) >> (signal.SIGINT - 1) & 1)
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="reads the child's signal mask from /proc")
+def test_a_child_ended_by_ctrl_c_raises_keyboard_interrupt(
+    robot: RobotModel, knots: KnotFunctions, spec: StageSpec
+) -> None:
+    """Once the child serves its stage, SIGINT is left to the system (it ends the child at
+    once, even inside CasADi's build); the parent, waiting for the solution, raises
+    KeyboardInterrupt rather than a "died" error."""
+    guess, q = _start(robot, knots, spec)
+    with BackgroundStage(spec) as stage:
+        assert stage.pid is not None
+        deadline = time.monotonic() + 60.0
+        while _catches_sigint(stage.pid) is not True and time.monotonic() < deadline:
+            time.sleep(0.005)  # the interpreter starts and installs Python's handler
+        while _catches_sigint(stage.pid) and time.monotonic() < deadline:
+            time.sleep(0.005)  # ... which the stage's child gives back to the system
+        assert _catches_sigint(stage.pid) is False, "the child still catches SIGINT"
+        os.kill(stage.pid, signal.SIGINT)
+        with pytest.raises(KeyboardInterrupt):
+            stage.solve(guess, q)
+        assert not stage.running

@@ -2,7 +2,8 @@
 
 The checks recompute everything with pinocchio and numpy, not with the NLP's own CasADi
 functions: the dynamics at every knot, the trapezoidal integration, friction cones,
-limits, contact placement, rolling without slip, balance and collision clearances.
+limits, contact placement, rolling without slip, balance, and the collision balls'
+clearances at the NLP's check points and margin.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import pytest
 
 from models import RobotModel
 from models.robot_description import FOOT_FRAMES, FOOT_RADIUS, WHEEL_RADIUS
-from trajopt.collision_spheres import COLLISION_SPHERES, contact_balls
+from tests.trajopt.plate_clearance import check_point_clearances
 from trajopt.collocation import build_transition_problem
 from trajopt.collocation_config import CollocationConfig
 from trajopt.knot_functions import CONTACTS, KnotFunctions
@@ -61,22 +62,6 @@ def _contact_jacobian(robot: RobotModel, data: pin.Data, c: int) -> np.ndarray:
 def _contact_point(robot: RobotModel, data: pin.Data, c: int) -> np.ndarray:
     frame, radius = (FOOT_FRAMES[c], FOOT_RADIUS) if c < 4 else ("arm_wheel", WHEEL_RADIUS)
     return data.oMf[robot.frame_id(frame)].translation - np.array([0.0, 0.0, radius])
-
-
-def _clearance_to_upper_plate(point: np.ndarray, scene: ManwayScene) -> float:
-    """Distance [m] from ``point`` to the real upper plate (slab minus hole), brute force."""
-    w, length, t = scene.hole_width, scene.hole_length, scene.thickness
-    boxes = [  # (low corner, high corner) of the plate around the hole, 1 m wide
-        ((-w / 2 - 1, -1, -t), (-w / 2, 1, 0)),
-        ((w / 2, -1, -t), (w / 2 + 1, 1, 0)),
-        ((-w / 2, length / 2, -t), (w / 2, length / 2 + 1, 0)),
-        ((-w / 2, -length / 2 - 1, -t), (w / 2, -length / 2, 0)),
-    ]
-    distances = []
-    for low, high in boxes:
-        nearest = np.clip(point, low, high)
-        distances.append(np.linalg.norm(point - nearest))
-    return min(distances)
 
 
 def _phase_knots(solution: TransitionSolution):
@@ -172,9 +157,8 @@ def test_friction_limits_and_contacts(robot: RobotModel, down: TransitionSolutio
                 assert np.abs(slip[:2]).max() < 1e-6
 
 
-def test_balance_and_clearance(robot: RobotModel, down: TransitionSolution) -> None:
+def test_balance(robot: RobotModel, down: TransitionSolution) -> None:
     data = robot.model.createData()
-    scene = ManwayScene()
     for phase, _, q, *_ in _phase_knots(down):
         pin.framesForwardKinematics(robot.model, data, q)
         com = pin.centerOfMass(robot.model, data, q)[:2]
@@ -183,15 +167,35 @@ def test_balance_and_clearance(robot: RobotModel, down: TransitionSolution) -> N
             edge = b - a
             inside = (edge[0] * (com[1] - a[1]) - edge[1] * (com[0] - a[0])) / np.hypot(*edge)
             assert inside >= 0.02 - 1e-6, phase.name
-        touching = {b for c in phase.active for b in contact_balls(c, COLLISION_SPHERES)}
-        for sphere in COLLISION_SPHERES:
-            if sphere.name in touching or sphere.name.endswith("_foot"):
-                continue  # a contact's balls touch its plate (a foot also where it lifts)
-            if sphere.name == "arm_wheel":
-                continue
-            centre = data.oMf[robot.frame_id(sphere.frame)].act(np.array(sphere.offset))
-            assert centre[2] + scene.spacing >= sphere.radius
-            assert _clearance_to_upper_plate(centre, scene) >= sphere.radius - 1e-6, sphere.name
+
+
+def test_balls_clear_every_plate_at_the_check_points(
+    robot: RobotModel, down: TransitionSolution
+) -> None:
+    """Every collision ball, the feet's and the wheel's included, ``collision_margin`` clear
+    of every plate solid at the NLP's check points (:mod:`tests.trajopt.plate_clearance`),
+    but a contact's balls from the solid its contact stands on, where the schedule has it
+    touching; each row to IPOPT's tolerance."""
+    config = CollocationConfig()
+    touching: list[set[tuple[str, str]]] = [set() for _ in down.t]
+    start = 0
+    for phase in down.phases:
+        for j in range(start, start + phase.n_intervals + 1):
+            touching[j] |= {(c, phase.surface_of(c)) for c in phase.active}
+        start += phase.n_intervals
+    found = check_point_clearances(
+        robot,
+        down.q,
+        down.t,
+        touching,
+        ManwayScene(),
+        config.collision_margin,
+        config.collision_checks,
+        config.far_wall_height,
+    )
+    assert {c.ball for c in found} >= {*FOOT_FRAMES, "arm_wheel"}
+    bad = [c for c in found if c.row < -SolverConfig().constr_viol_tol]
+    assert not bad, "; ".join(str(c) for c in bad[:5])
 
 
 def test_feet_stand_still_when_they_touch_down_and_lift_off(

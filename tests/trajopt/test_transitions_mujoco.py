@@ -1,6 +1,6 @@
 """Physics acceptance: the committed transitions played in MuJoCo by the player's controller.
 
-:func:`player.transition_run.play_transition` places the robot at the trajectory's first
+:func:`player.trials.play_transition` places the robot at the trajectory's first
 knot and plays it with the paper's transition controller: joint PD on the trajectory's
 ``q_d, v_d`` plus the **optimised torque** ``tau_ff`` as feed-forward (gravity
 compensation alone cannot set how the load is shared between the feet and the wheel),
@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 from models import RobotModel, default_column
-from player.transition_run import TransitionOutcome, play_transition
+from player.behaviours.transition_outcome import TransitionOutcome
+from player.trials import play_transition
 
 pytestmark = pytest.mark.slow
 

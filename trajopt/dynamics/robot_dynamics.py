@@ -39,8 +39,8 @@ class DynamicsConfig:
 
     Attributes:
         symbol: ``"SX"`` (scalar graphs: fastest to build, evaluate and differentiate; the
-            choice for IPOPT) or ``"MX"`` (matrix graphs: 2-5x slower to evaluate here and
-            the same once expanded; for embedding in MX graphs that must not be expanded).
+            choice for IPOPT) or ``"MX"`` (matrix graphs: slower to evaluate, the same once
+            expanded; for embedding in MX graphs that must not be expanded).
         cse: common-subexpression elimination when a function is created.
     """
 

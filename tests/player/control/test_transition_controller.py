@@ -2,13 +2,14 @@
 
 import numpy as np
 import pinocchio as pin
+import pytest
 
 from models.column import default_column
+from player.backends import MujocoBackend
+from player.behaviours import static_gravity_torques
 from player.control.joint_gains import JointGains
 from player.control.transition_controller import FeedForward, TransitionController
 from player.messages import RobotState
-from player.mujoco_backend import MujocoBackend
-from player.stand_controller import static_gravity_torques
 from tests.player.control.conftest import random_standing_state
 
 
@@ -38,7 +39,8 @@ def test_pd_law_with_given_feed_forward_and_clipping(robot):
     q_d[7:] += rng.normal(0.0, 0.05, robot.nq - 7)
     tau_ff = rng.normal(0.0, 1.0, robot.tau_max.size)
     state = RobotState(0.0, q, v)
-    tau = controller.compute(state, q_d, v_d, tau_ff=tau_ff).copy()
+    controller.compute(state, q_d, v_d, tau_ff=tau_ff)
+    tau = controller.tau.copy()
     act_q = [robot.joint_q_index(n) for n in robot.actuated_joint_names]
     act_v = robot.actuated_v_indices
     kp = np.array([300.0 if n == "arm_extend_joint" else 10.0 for n in robot.actuated_joint_names])
@@ -46,16 +48,18 @@ def test_pd_law_with_given_feed_forward_and_clipping(robot):
     np.testing.assert_allclose(
         tau, tau_ff + kp * (q_d[act_q] - q[act_q]) + kd * (v_d[act_v] - v[act_v])
     )
-    huge = controller.compute(state, q_d, v_d, tau_ff=np.full(robot.tau_max.size, 1e4))
-    np.testing.assert_allclose(huge, robot.tau_max)
+    command = controller.compute(state, q_d, v_d, tau_ff=np.full(robot.tau_max.size, 1e4))
+    np.testing.assert_allclose(command.tau, 1e4)  # the drivers clip, not the controller
+    assert controller.torque_ratio == pytest.approx(np.max(controller.tau / robot.tau_max))
+    assert controller.torque_ratio > 100.0
 
 
 def test_holds_the_stand_in_mujoco(robot):
     backend = MujocoBackend(default_column(), robot)
-    state = backend.reset()
+    state = backend.reset().true_state
     q_d, v_d = state.q.copy(), np.zeros(robot.nv)
     controller = TransitionController(robot)
     for _ in range(1000):
-        state = backend.step(controller.compute(state, q_d, v_d))
+        state = backend.step(controller.compute(state, q_d, v_d)).true_state
     assert np.linalg.norm(state.q[:3] - q_d[:3]) < 0.01
     assert np.abs(state.q[7:] - q_d[7:])[:12].max() < 0.05

@@ -6,12 +6,12 @@ import pytest
 
 from models.column import default_column
 from models.robot_model import RobotModel
+from player.backends import MujocoBackend
 from player.control.contact_dynamics import ContactDynamics
 from player.control.exceptions import InfeasibleQPError
 from player.control.inverse_dynamics_qp import InverseDynamicsConfig
 from player.control.reference import WholeBodyReference
 from player.control.whole_body_controller import WholeBodyController, WholeBodyControllerConfig
-from player.mujoco_backend import MujocoBackend
 
 SETTLE = 0.3  # [s] holding the initial pose before moving
 
@@ -49,7 +49,7 @@ def level_rotation(quat_xyzw: np.ndarray) -> np.ndarray:
 @pytest.fixture()
 def setup(backend):
     robot = backend.robot
-    state = backend.reset()
+    state = backend.reset().true_state
     controller = WholeBodyController(robot, backend.column.friction, backend.dt)
     controller.reset(state)
     terms = ContactDynamics(robot)
@@ -63,10 +63,10 @@ def run(backend, controller, terms, state, reference_at, duration, on_tick=None)
     worst_error, worst_ratio = 0.0, 0.0
     for k in range(int(round(duration / backend.dt))):
         reference = reference_at(k * backend.dt)
-        tau = controller.compute(state, reference)
+        command = controller.compute(state, reference)
         assert np.all(np.abs(controller.solution.tau) <= robot.tau_max + 1e-6)
-        worst_ratio = max(worst_ratio, float(np.max(np.abs(tau) / robot.tau_max)))
-        state = backend.step(tau)
+        worst_ratio = max(worst_ratio, controller.torque_ratio)  # before the drivers' clip
+        state = backend.step(command).true_state
         terms.update(state.q, state.v)
         worst_error = max(
             worst_error, float(np.linalg.norm(state.q[:3] - reference.position_base_in_world))
@@ -187,7 +187,7 @@ def test_lifts_a_foot_on_a_three_foot_stance(setup):
 def test_an_infeasible_tick_raises_instead_of_returning_torques(backend):
     """Demanding 400 N on every foot exceeds the motors: compute raises, carrying the QP."""
     robot = backend.robot
-    state = backend.reset()
+    state = backend.reset().true_state
     config = WholeBodyControllerConfig(
         qp=InverseDynamicsConfig(force_normal_min=400.0, force_normal_max=500.0)
     )

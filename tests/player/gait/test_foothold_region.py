@@ -1,4 +1,7 @@
-"""Foothold replanning: out of the grown manway box, inside r_p - epsilon, nearest."""
+"""Foothold replanning: out of the grown manway box, inside r_p - epsilon, nearest.
+
+The buffer beta and the foothold rim margin epsilon are read from the planner's config.
+"""
 
 from __future__ import annotations
 
@@ -8,31 +11,38 @@ import numpy as np
 import pytest
 
 from models.column import default_column
-from player.gait import FootholdRegion, GaitError
+from player.gait import FootholdRegion, FootstepPlannerConfig, GaitError
 
 _COLUMN = default_column()
+_CONFIG = FootstepPlannerConfig()
 
 
 @pytest.fixture(scope="module")
 def region() -> FootholdRegion:
-    return FootholdRegion.from_column(default_column(), 0, rim_margin=0.05, manway_buffer=0.05)
+    return FootholdRegion.from_column(
+        default_column(),
+        0,
+        foothold_rim_margin=_CONFIG.foothold_rim_margin,
+        manway_buffer=_CONFIG.manway_buffer,
+    )
 
 
 def _in_grown_box(region: FootholdRegion, p) -> bool:
-    """Independent check from the column's manway (the 5 cm buffer grows the hole)."""
-    column = _COLUMN
+    """Independent check from the column's manway (the buffer beta grows the hole)."""
+    column, beta = _COLUMN, _CONFIG.manway_buffer
     manway = column.trays[0].manway
     d = np.asarray(p) - column.manway_center_in_world(0)[:2]
     c, s = math.cos(manway.yaw), math.sin(manway.yaw)
     return (
-        abs(c * d[0] + s * d[1]) < manway.length / 2 + 0.05
-        and abs(-s * d[0] + c * d[1]) < manway.width / 2 + 0.05
+        abs(c * d[0] + s * d[1]) < manway.length / 2 + beta
+        and abs(-s * d[0] + c * d[1]) < manway.width / 2 + beta
     )
 
 
 def test_region_matches_the_column(region: FootholdRegion) -> None:
     column = default_column()
-    assert region.radius == pytest.approx(column.tray_radius - 0.05)
+    assert region.radius == pytest.approx(column.tray_radius - _CONFIG.foothold_rim_margin)
+    assert region.clearance == _CONFIG.clearance
     rng = np.random.default_rng(20)
     for p in rng.uniform(-1, 1, (2000, 2)):
         assert region.in_manway_box(p) == _in_grown_box(region, p)
@@ -88,3 +98,7 @@ def test_nearest_safe_is_nearest(region: FootholdRegion) -> None:
 def test_bad_region_is_rejected() -> None:
     with pytest.raises(GaitError, match="radius"):
         FootholdRegion((0.0, 0.0), -1.0, (0.0, 0.0), 0.0, 0.3, 0.2)
+    with pytest.raises(GaitError, match="foothold_rim_margin"):
+        FootholdRegion.from_column(_COLUMN, 0, _COLUMN.tray_radius, _CONFIG.manway_buffer)
+    with pytest.raises(GaitError, match="manway_buffer"):
+        FootholdRegion.from_column(_COLUMN, 0, _CONFIG.foothold_rim_margin, -0.01)

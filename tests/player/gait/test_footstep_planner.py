@@ -10,7 +10,7 @@ import pytest
 
 from models import RobotModel
 from models.column import default_column
-from models.robot_description import LEG_NAMES
+from models.robot_description import FOOT_RADIUS, LEG_NAMES
 from player.gait import (
     SWING_ORDER,
     FootholdRegion,
@@ -18,7 +18,10 @@ from player.gait import (
     FootstepPlannerConfig,
     GaitError,
     GaitSequence,
+    LegGeometry,
+    LegReach,
 )
+from tests.player.gait.robot_edits import stretched_robot
 
 _COLUMN = default_column()
 
@@ -47,7 +50,7 @@ def test_swing_order_is_the_papers() -> None:
 
 
 def test_plans_follow_the_sequence_and_walk(robot: RobotModel) -> None:
-    planner = FootstepPlanner.from_column(_COLUMN, 0)
+    planner = FootstepPlanner.from_column(_COLUMN, 0, robot)
     feet, base = _standing(robot, -0.45, 0.0, 0.0)
     legs = []
     for _ in range(8):
@@ -63,7 +66,8 @@ def test_plans_follow_the_sequence_and_walk(robot: RobotModel) -> None:
 def test_raibert_target_away_from_obstacles(robot: RobotModel) -> None:
     config = FootstepPlannerConfig()
     huge = FootholdRegion((0.0, 0.0), 100.0, (50.0, 50.0), 0.0, 0.1, 0.1)
-    planner = FootstepPlanner(huge, _COLUMN.trays[0].height + 0.02, config)
+    reach = LegReach.from_robot_model(robot)
+    planner = FootstepPlanner(huge, _COLUMN.trays[0].height + reach.geometry.foot_radius, reach)
     feet, base = _standing(robot, 0.0, 0.0, 0.4)
     nu = np.array([0.03, -0.02])
     plan = planner.next_footstep(feet, base, 0.4, nu)
@@ -80,7 +84,7 @@ def test_raibert_target_away_from_obstacles(robot: RobotModel) -> None:
 
 
 def test_random_states_give_safe_targets_and_supported_body_shifts(robot: RobotModel) -> None:
-    planner = FootstepPlanner.from_column(_COLUMN, 0)
+    planner = FootstepPlanner.from_column(_COLUMN, 0, robot)
     region, reach = planner.region, planner.reach
     rng = np.random.default_rng(40)
     counts = dict.fromkeys(("moved", "pulled", "clamped", "kept"), 0)
@@ -96,7 +100,7 @@ def test_random_states_give_safe_targets_and_supported_body_shifts(robot: RobotM
         assert region.contains(target[:2])
         assert not region.in_manway_box(target[:2])
         assert math.hypot(*(target[:2] - region.tray_center_in_world)) <= region.radius + 1e-12
-        assert target[2] == pytest.approx(_COLUMN.trays[0].height + 0.02)
+        assert target[2] == pytest.approx(_COLUMN.trays[0].height + FOOT_RADIUS)
         base_touchdown = np.append(plan.body_shift_target_in_world, base[2])
         if not plan.kept_foot:
             assert reach.is_reachable(plan.leg_index, target, base_touchdown, yaw)
@@ -115,7 +119,7 @@ def test_random_states_give_safe_targets_and_supported_body_shifts(robot: RobotM
 
 
 def test_a_step_toward_the_manway_lands_outside_the_red_box(robot: RobotModel) -> None:
-    planner = FootstepPlanner.from_column(_COLUMN, 0)
+    planner = FootstepPlanner.from_column(_COLUMN, 0, robot)
     # facing the manway, front feet 10 cm from the grown box, walking at it
     feet, base = _standing(robot, -0.25, 0.0, 0.0)
     plan = planner.next_footstep(feet, base, 0.0, np.array([0.1, 0.0]))
@@ -124,11 +128,40 @@ def test_a_step_toward_the_manway_lands_outside_the_red_box(robot: RobotModel) -
     assert plan.raibert_target_in_world[0] > plan.target_foot_in_world[0]
 
 
-def test_bad_inputs_are_rejected() -> None:
-    planner = FootstepPlanner.from_column(_COLUMN, 0)
+def test_from_column_takes_the_legs_from_the_robot_and_the_margins_from_the_config(
+    robot: RobotModel,
+) -> None:
+    config = FootstepPlannerConfig(foothold_rim_margin=0.08, manway_buffer=0.07, clearance=0.002)
+    planner = FootstepPlanner.from_column(_COLUMN, 0, robot, config)
+    assert planner.reach.geometry == LegGeometry.from_robot_model(robot)
+    assert planner.foot_height_in_world == _COLUMN.trays[0].height + FOOT_RADIUS
+    region = planner.region
+    assert region.radius == pytest.approx(_COLUMN.tray_radius - config.foothold_rim_margin)
+    manway = _COLUMN.trays[0].manway
+    assert region.half_length == pytest.approx(manway.length / 2 + config.manway_buffer)
+    assert region.half_width == pytest.approx(manway.width / 2 + config.manway_buffer)
+    assert region.clearance == config.clearance
+    # another robot, another geometry: nominal footholds and foot height follow it
+    stretched = FootstepPlanner.from_column(_COLUMN, 0, stretched_robot(), config)
+    assert stretched.reach.geometry != planner.reach.geometry
+    assert stretched.foot_height_in_world == pytest.approx(_COLUMN.trays[0].height + 0.03)
+    for i in range(4):
+        assert stretched.reach.geometry.nominal_foot_in_base(i)[0] == pytest.approx(
+            1.1 * planner.reach.geometry.nominal_foot_in_base(i)[0]
+        )
+
+
+def test_bad_inputs_are_rejected(robot: RobotModel) -> None:
+    planner = FootstepPlanner.from_column(_COLUMN, 0, robot)
     with pytest.raises(GaitError, match="expected feet"):
         planner.next_footstep(np.zeros((3, 3)), np.zeros(3), 0.0, np.zeros(2))
     with pytest.raises(GaitError, match="finite"):
         planner.next_footstep(np.zeros((4, 3)), np.zeros(3), math.nan, np.zeros(2))
     with pytest.raises(GaitError, match="swing_duration"):
         FootstepPlannerConfig(swing_duration=0.0)
+    with pytest.raises(GaitError, match="foothold_rim_margin"):
+        FootstepPlannerConfig(foothold_rim_margin=-0.01)
+    with pytest.raises(GaitError, match="fallback_samples"):
+        FootstepPlannerConfig(fallback_samples=0)
+    with pytest.raises(GaitError, match="fallback_radius_ratios"):
+        FootstepPlannerConfig(fallback_radius_ratios=(0.5, 1.2))

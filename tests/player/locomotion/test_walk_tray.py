@@ -1,21 +1,26 @@
 """Closed loop in MuJoCo: walk the top tray past the manway to the transition-ready spot.
 
-The whole locomotion stack runs at 1 kHz: CBF filter -> footstep planner -> IK ->
-inverse-dynamics QP -> joint impedance -> MuJoCo.
+The whole locomotion stack runs at 1 kHz in the runner: CBF filter -> footstep planner ->
+IK -> inverse-dynamics QP -> joint impedance (on the motor drivers) -> MuJoCo.
 """
 
 import math
 import tomllib
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from models.column import DEFAULT_COLUMN_FILE, column_from_dict, default_column
 from models.robot_model import RobotModel, base_roll_pitch
+from player.backends import MujocoBackend
+from player.behaviours import WalkTo
+from player.gait import FootstepPlannerConfig
 from player.locomotion import LocomotionStack, default_route
+from player.runner import Runner
 
 WAYPOINT_TOLERANCE = 0.05  # [m]
-MANWAY_BUFFER = 0.05  # [m] footholds stay this far outside the manway box
+MANWAY_BUFFER = FootstepPlannerConfig().manway_buffer  # [m] footholds outside the manway box
 LANDING_ERROR = 0.015  # [m] allowed distance of a landed foot from its planned foothold
 TIME_PER_WAYPOINT = 90.0  # [s] simulated time allowed for each leg of the route
 
@@ -30,6 +35,19 @@ def rotated_column():
     return column_from_dict(raw, "rotated default column")
 
 
+def _outside_box_and_on_plate(column, xy) -> float:
+    """[m] how far ``xy`` (world) is outside the manway box of tray 0 and inside its plate's
+    rim; negative when inside the box or beyond the rim."""
+    tray = column.trays[0]
+    manway = tray.manway
+    offset = np.asarray(xy) - (np.asarray(column.center) + np.asarray(manway.center_in_tray))
+    c, s = math.cos(manway.yaw), math.sin(manway.yaw)
+    u, w = c * offset[0] + s * offset[1], -s * offset[0] + c * offset[1]
+    outside = max(abs(u) - manway.length / 2, abs(w) - manway.width / 2)
+    inside_rim = column.tray_radius - float(np.linalg.norm(np.asarray(xy) - column.center))
+    return min(outside, inside_rim)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize(
     "make_column", [default_column, rotated_column], ids=["default", "rotated_manway"]
@@ -37,38 +55,64 @@ def rotated_column():
 def test_walks_waypoints_safely(make_column):
     column = make_column()
     robot = RobotModel()
-    stack = LocomotionStack.create(column, robot)
-    backend, walker, controller, state = stack.backend, stack.walker, stack.controller, stack.state
-
     errors, footholds, landed = [], [], []
-    worst_h1 = worst_h2 = math.inf
-    worst_tilt = 0.0
-    max_tau_ratio = 0.0
-    plan = None
-    for goal in default_route(column, 0):
-        for _ in range(int(TIME_PER_WAYPOINT / backend.dt)):
-            reference = walker.update(state, goal)
-            worst_h1 = min(worst_h1, walker.last_filter.h1)
-            worst_h2 = min(worst_h2, walker.last_filter.h2)
-            if walker.last_plan is not None and walker.last_plan is not plan:
-                plan = walker.last_plan
+    worst = {
+        "h1": math.inf,
+        "h2": math.inf,
+        "h1_measured": math.inf,
+        "h2_measured": math.inf,
+        "corner_margin": math.inf,
+        "tilt": 0.0,
+    }
+    plans = []
+
+    with MujocoBackend(column, robot) as backend:
+        stack = LocomotionStack.create(column, robot, 0, backend.dt)
+        walker = stack.walker
+        manway, rim = walker.filter.manway, walker.filter.rim  # the true geometry here
+        trunk = backend.model.geom_size[backend.model.geom("trunk_geom0").id]  # half sizes
+        footprint = np.array(
+            [[sx * trunk[0], sy * trunk[1], 0.0] for sx in (-1, 1) for sy in (-1, 1)]
+        )
+
+        def check(state, _command):
+            result = walker.last_filter
+            worst["h1"] = min(worst["h1"], result.h1)
+            worst["h2"] = min(worst["h2"], result.h2)
+            base = state.q[:2]  # where the robot really is (MuJoCo's base)
+            worst["h1_measured"] = min(worst["h1_measured"], manway.value(base))
+            worst["h2_measured"] = min(worst["h2_measured"], rim.value(base))
+            rotation = pin.Quaternion(state.q[3:7]).toRotationMatrix()
+            for corner in state.q[:3] + footprint @ rotation.T:
+                worst["corner_margin"] = min(
+                    worst["corner_margin"], _outside_box_and_on_plate(column, corner[:2])
+                )
+            plan = walker.last_plan
+            if plan is not None and (not plans or plan is not plans[-1]):
+                plans.append(plan)
                 footholds.append(plan.target_foot_in_world[:2].copy())
                 landed.extend(walker.footholds[:, :2].copy())
-            tau = controller.compute(state, reference)
-            max_tau_ratio = max(max_tau_ratio, float(np.max(np.abs(tau) / robot.tau_max)))
-            state = backend.step(tau)
             assert state.q[2] - column.trays[0].height > 0.2, "the base fell"
-            worst_tilt = max(worst_tilt, *map(abs, base_roll_pitch(state.q)))
-            if walker.standing and np.linalg.norm(walker.phi - goal) < 0.01:
-                break
-        errors.append(float(np.linalg.norm(state.q[:2] - goal)))
+            worst["tilt"] = max(worst["tilt"], *map(abs, base_roll_pitch(state.q)))
 
+        runner = Runner(backend, robot, on_tick=check)
+        runner.reset()
+        max_tau_ratio = 0.0
+        for goal in default_route(column, 0):
+            result = runner.run(WalkTo(stack, goal, TIME_PER_WAYPOINT))
+            assert result.ok, result.reason
+            max_tau_ratio = max(max_tau_ratio, result.max_torque_ratio)
+            errors.append(float(np.linalg.norm(result.state.q[:2] - goal)))
+
+    print(f"worst on the measured robot: {worst}")
     assert max(errors) < WAYPOINT_TOLERANCE, errors
-    assert worst_h1 >= 0.0 and worst_h2 >= 0.0, (worst_h1, worst_h2)
-    assert worst_tilt < 0.2
-    assert max_tau_ratio <= 1.0 + 1e-9
+    assert worst["h1"] >= 0.0 and worst["h2"] >= 0.0, worst  # the filter's own point
+    assert worst["h1_measured"] >= 0.0 and worst["h2_measured"] >= 0.0, worst  # the robot
+    assert worst["corner_margin"] >= 0.0, worst
+    assert worst["tilt"] < 0.2
+    assert max_tau_ratio <= 1.0  # demanded torque, before the drivers' clip
     assert len(footholds) > 20
-    for xy in footholds:  # planned: the 5 cm buffer exactly
+    for xy in footholds:  # planned: the buffer exactly
         assert column.is_on_plate(0, xy, margin=MANWAY_BUFFER - 1e-6), xy
     for xy in landed:  # where the feet really stood: within LANDING_ERROR of the plan
         assert column.is_on_plate(0, xy, margin=MANWAY_BUFFER - LANDING_ERROR), xy

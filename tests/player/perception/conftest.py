@@ -21,7 +21,8 @@ from models.column import ColumnGeometry, column_from_dict, default_column  # no
 from models.mujoco_scene import ROOT_JOINT, build_scene  # noqa: E402
 from models.robot_model import RobotModel  # noqa: E402
 from models.state_conversion import StateConversion  # noqa: E402
-from player.perception import DepthRenderer, transform_camera_to_world  # noqa: E402
+from player.backends.depth_renderer import DepthRenderer  # noqa: E402
+from player.perception import transform_camera_to_world  # noqa: E402
 
 
 @dataclass

@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from models.mujoco_scene import CAMERA_FOVY, CAMERA_HEIGHT, CAMERA_WIDTH
+from player.backends.depth_renderer import DepthRenderer
 from player.exceptions import SensorError
-from player.perception import CameraIntrinsics, DepthRenderer
+from player.perception import CameraIntrinsics
 from tests.player.perception.conftest import Scene
 
 

@@ -12,10 +12,9 @@ import dataclasses
 import numpy as np
 import pytest
 
+from player.backends.depth_noise import DepthNoiseConfig, DepthNoiseModel
 from player.exceptions import SensorError
 from player.perception import (
-    DepthNoiseConfig,
-    DepthNoiseModel,
     ManwayAccumulator,
     ManwayDetector,
     ManwayEstimate,
@@ -179,6 +178,11 @@ def test_manway_is_found_from_the_robot_start_pose(default_scene: Scene) -> None
 
 
 def test_heavy_dropout_lowers_confidence_and_never_misleads(default_scene: Scene) -> None:
+    """With 60 % of the pixels dropped, 0.8 m from the manway facing it, the detector still
+    finds it in (nearly) every image, with a lower confidence, never a wrong rectangle.
+
+    Measured: 10 of 10 found, confidence 0.33-0.36 of the clean one; one miss is allowed.
+    """
     view = default_scene.view(*default_scene.facing_manway(0, 0.8))
     intrinsics = default_scene.renderer.intrinsics
     detector = ManwayDetector.from_column(intrinsics, default_scene.column, 0)
@@ -189,11 +193,14 @@ def test_heavy_dropout_lowers_confidence_and_never_misleads(default_scene: Scene
     assert isinstance(clean_result, ManwayEstimate)
     noise = DepthNoiseModel(intrinsics, DepthNoiseConfig(dropout=0.6), seed=1)
     invalid = noise.invalid_mask(view.clean)
+    found = 0
     for _ in range(10):
         result = detector.detect(noise.apply(view.clean, invalid), view.transform_camera_to_world)
         if result.found:
+            found += 1
             assert result.confidence < 0.8 * clean_result.confidence
             assert vertex_error(result.vertices_in_world, truth) < TOLERANCE
+    assert found >= 9, f"found in {found} of 10 images"
 
 
 def test_wrong_expected_size_is_rejected_as_implausible(default_scene: Scene) -> None:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from models.column import default_column
-from player.safety import ManwayBarrier, RimBarrier, SafetyFilterError
+from player.safety import ManwayBarrier, RimBarrier, SafetyFilterConfig, SafetyFilterError
 
 
 def _rectangle(center, yaw, length, width) -> np.ndarray:
@@ -80,10 +80,12 @@ def test_fit_recovers_the_rectangle_and_contains_it_with_margins() -> None:
 
 def test_default_column_ellipse_contains_the_manway() -> None:
     column = default_column()
-    barrier = ManwayBarrier.from_vertices(column.manway_vertices_in_world(0), 0.05, 0.05)
+    config = SafetyFilterConfig()
+    rho_l, rho_s = config.manway_margin_long, config.manway_margin_short
+    barrier = ManwayBarrier.from_vertices(column.manway_vertices_in_world(0), rho_l, rho_s)
     manway = column.trays[0].manway
-    assert barrier.semi_axis_long == pytest.approx(math.sqrt(2) * (manway.length / 2 + 0.05))
-    assert barrier.semi_axis_short == pytest.approx(math.sqrt(2) * (manway.width / 2 + 0.05))
+    assert barrier.semi_axis_long == pytest.approx(math.sqrt(2) * (manway.length / 2 + rho_l))
+    assert barrier.semi_axis_short == pytest.approx(math.sqrt(2) * (manway.width / 2 + rho_s))
     for corner in column.manway_vertices_in_world(0):
         assert barrier.value(corner) < 0.0
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from models.column import default_column
-from player.safety import SafetyFilter, SafetyFilterConfig
+from player.safety import SafetyFilter
 
 PERIOD = 0.02  # [s] coarse Euler step of the 200-start run (alpha T = 0.02)
 DURATION = 40.0  # [s]
@@ -33,7 +33,7 @@ def _unfiltered_path_is_clear(f: SafetyFilter, start, goal, steps: int) -> bool:
 
 def test_two_hundred_random_starts_stay_safe_and_reach_reachable_goals() -> None:
     column = default_column()
-    f = SafetyFilter.from_column(column, 0, SafetyFilterConfig(sampling_period=PERIOD))
+    f = SafetyFilter.from_column(column, 0, PERIOD)
     rng = np.random.default_rng(8)
     steps = int(DURATION / PERIOD)
     n_reachable = n_across = n_outside = 0
@@ -74,7 +74,7 @@ def test_two_hundred_random_starts_stay_safe_and_reach_reachable_goals() -> None
 
 
 def test_a_goal_across_the_manway_is_reached_through_a_side_waypoint() -> None:
-    f = SafetyFilter.from_column(default_column(), 0, SafetyFilterConfig(sampling_period=PERIOD))
+    f = SafetyFilter.from_column(default_column(), 0, PERIOD)
     tip = f.manway.center_in_world + np.array([0.0, f.manway.semi_axis_long])
     waypoint = 0.5 * (tip + tip / np.linalg.norm(tip) * f.rim.radius)  # between ellipse and rim
     phi = np.array([-0.40, 0.0])
@@ -86,13 +86,12 @@ def test_a_goal_across_the_manway_is_reached_through_a_side_waypoint() -> None:
         assert np.linalg.norm(phi - goal) < 1e-3
 
 
-@pytest.mark.parametrize("sampling_period", [1e-3, 0.0])
-def test_sampled_margin_keeps_h2_nonnegative_at_1_khz(sampling_period: float) -> None:
-    """Sliding along the rim at 1 kHz: the margin keeps h2 >= 0; without it, Euler's
-    curvature error (-T^2 |nu|^2 per step) pushes it slightly below 0."""
-    f = SafetyFilter.from_column(
-        default_column(), 0, SafetyFilterConfig(sampling_period=sampling_period)
-    )
+@pytest.mark.parametrize("dt", [1e-3, 0.0])
+def test_sampled_margin_keeps_h2_nonnegative_at_1_khz(dt: float) -> None:
+    """Sliding along the rim at 1 kHz: the margin built from dt = 1 ms keeps h2 >= 0;
+    without it (dt = 0, the continuous-time condition), Euler's curvature error
+    (-T^2 |nu|^2 per step) pushes it slightly below 0."""
+    f = SafetyFilter.from_column(default_column(), 0, dt)
     radius = f.rim.radius
     phi = radius * (1.0 - 1e-7) * np.array([np.cos(np.radians(200)), np.sin(np.radians(200))])
     goal = 1.5 * radius * np.array([np.cos(np.radians(230)), np.sin(np.radians(230))])
@@ -101,7 +100,7 @@ def test_sampled_margin_keeps_h2_nonnegative_at_1_khz(sampling_period: float) ->
         result = f.solve(phi, goal)
         lowest = min(lowest, result.h2)
         phi += 1e-3 * result.velocity_in_world()
-    if sampling_period > 0.0:
+    if dt > 0.0:
         assert lowest >= 0.0
     else:
         assert lowest < 0.0

@@ -11,6 +11,8 @@ from models.column import default_column
 from player.safety import SafetyFilter, SafetyFilterConfig, SafetyFilterError
 from tests.player.safety.reference_qp import hierarchical_qp, jointly_feasible
 
+DT = 1e-3  # [s] control period of these tests (1 kHz)
+
 
 @pytest.fixture(scope="module")
 def column():
@@ -26,16 +28,14 @@ def _conditions(f: SafetyFilter, phi: np.ndarray):
         offsets.append(-c.alpha_manway * f.manway.value(phi))
     if f.enabled[1]:
         rows.append(f.rim.gradient(phi))
-        offsets.append(-c.alpha_rim * (f.rim.value(phi) - c.rim_sampling_margin))
+        offsets.append(-c.alpha_rim * (f.rim.value(phi) - f.rim_sampling_margin))
     return np.array(rows).reshape(-1, 2), np.array(offsets)
 
 
-@pytest.mark.parametrize("sampling_period", [0.0, 1e-3])
-def test_random_states_satisfy_both_conditions_whenever_jointly_feasible(
-    column, sampling_period: float
-) -> None:
-    config = SafetyFilterConfig(sampling_period=sampling_period)
-    f = SafetyFilter.from_column(column, 0, config)
+@pytest.mark.parametrize("dt", [0.0, DT])
+def test_random_states_satisfy_both_conditions_whenever_jointly_feasible(column, dt: float) -> None:
+    config = SafetyFilterConfig()
+    f = SafetyFilter.from_column(column, 0, dt, config)
     lo, hi = np.array(config.velocity_min), np.array(config.velocity_max)
     rng = np.random.default_rng(6)
     n_feasible = n_infeasible = 0
@@ -60,7 +60,7 @@ def test_random_states_satisfy_both_conditions_whenever_jointly_feasible(
 
 
 def test_matches_cvxpy(column) -> None:
-    f = SafetyFilter.from_column(column, 0)
+    f = SafetyFilter.from_column(column, 0, DT)
     config = f.config
     lo, hi = np.array(config.velocity_min), np.array(config.velocity_max)
     gains = np.array([config.gain_x, config.gain_y])
@@ -75,7 +75,7 @@ def test_matches_cvxpy(column) -> None:
 
 
 def test_inactive_far_from_both_boundaries_returns_the_clipped_reference(column) -> None:
-    f = SafetyFilter.from_column(column, 0)
+    f = SafetyFilter.from_column(column, 0, DT)
     result = f.solve(np.array([-0.45, -0.05]), np.array([-0.40, -0.10]))
     assert (result.velocity_x, result.velocity_y) == pytest.approx((0.025, -0.025))
     assert not (result.manway_active or result.rim_active or result.relaxed)
@@ -84,7 +84,7 @@ def test_inactive_far_from_both_boundaries_returns_the_clipped_reference(column)
 
 
 def test_switching_a_barrier_off_removes_its_condition(column) -> None:
-    f = SafetyFilter.from_column(column, 0)
+    f = SafetyFilter.from_column(column, 0, DT)
     phi, goal = np.array([-0.12, 0.0]), np.array([0.25, 0.0])  # heading into the manway
     on = f.solve(phi, goal)
     assert on.manway_active and on.velocity_x < 0.1
@@ -96,7 +96,7 @@ def test_switching_a_barrier_off_removes_its_condition(column) -> None:
 
 def test_relaxation_is_flagged_counted_and_keeps_h1(column) -> None:
     config = SafetyFilterConfig(velocity_min=(-0.01, -0.01), velocity_max=(0.01, 0.01))
-    f = SafetyFilter.from_column(column, 0, config)
+    f = SafetyFilter.from_column(column, 0, DT, config)
     phi = f.manway.center_in_world + np.array([0.1, 0.05])  # inside the ellipse
     result = f.solve(phi, phi + 1.0)
     assert result.manway_relaxed and f.manway_relaxation_count == 1
@@ -107,7 +107,7 @@ def test_relaxation_is_flagged_counted_and_keeps_h1(column) -> None:
 
 
 def test_perception_update_refits_h1(column) -> None:
-    f = SafetyFilter.from_column(column, 0)
+    f = SafetyFilter.from_column(column, 0, DT)
     moved = column.manway_vertices_in_world(0) + [0.05, 0.0]
     f.set_manway_vertices(moved)
     np.testing.assert_allclose(f.manway.center_in_world, moved.mean(axis=0))
@@ -121,12 +121,35 @@ def test_perception_update_refits_h1(column) -> None:
         {"gain_x": 0.0},
         {"alpha_rim": -1.0},
         {"velocity_min": (0.1, -0.1)},
-        {"rim_margin": float("nan")},
-        {"sampling_period": 2.0},
+        {"base_rim_margin": float("nan")},
+        {"manway_margin_short": -0.01},
         {"enable_rim": 1},
     ],
 )
 def test_bad_config_names_the_field(change: dict) -> None:
     name = next(iter(change))
-    with pytest.raises(SafetyFilterError, match=name.split("_")[0]):
+    with pytest.raises(SafetyFilterError, match=name):
         dataclasses.replace(SafetyFilterConfig(), **change)
+
+
+def test_sampling_margin_comes_from_dt(column) -> None:
+    config = SafetyFilterConfig(velocity_min=(-0.1, -0.2), velocity_max=(0.3, 0.1), alpha_rim=0.5)
+    for dt in (0.0, DT, 0.02):
+        f = SafetyFilter.from_column(column, 0, dt, config)
+        assert f.dt == dt
+        assert f.rim_sampling_margin == pytest.approx(dt * (0.3**2 + 0.2**2) / 0.5, rel=1e-15)
+
+
+@pytest.mark.parametrize("dt", [2.0, -1e-3, float("nan"), float("inf"), True])
+def test_bad_dt_is_rejected_by_name(column, dt) -> None:
+    with pytest.raises(SafetyFilterError, match="dt"):
+        SafetyFilter.from_column(column, 0, dt)
+    with pytest.raises(SafetyFilterError, match="dt"):
+        SafetyFilter(dt)
+
+
+def test_alpha_dt_of_one_is_the_longest_period_allowed(column) -> None:
+    config = SafetyFilterConfig(alpha_manway=2.0, alpha_rim=0.5)
+    assert SafetyFilter.from_column(column, 0, 0.5, config).dt == 0.5
+    with pytest.raises(SafetyFilterError, match="dt"):
+        SafetyFilter.from_column(column, 0, 0.5 + 1e-9, config)

@@ -22,7 +22,7 @@ from trajopt.dynamics import (
     UnsupportedJointError,
     configuration_space,
 )
-from trajopt.dynamics.spatial import SMALL_ANGLE_SQUARED
+from trajopt.dynamics.spatial import SMALL_ANGLE_SQUARED, safe_angle_function
 from trajopt.exceptions import TrajoptError
 
 EPS = 1e-6  # [s] finite-difference step along the flow q(t) = integrate(q, v t)
@@ -201,50 +201,79 @@ def test_second_derivatives_at_zero_increment(
             assert np.abs(H[:, k] - column).max() < 1e-5, k
 
 
-def _t_minus_sin_over_t3(t: float) -> float:
-    """(t - sin t) / t^3 = sum_k (-1)^k t^(2k) / (2k+3)!, summed to convergence."""
-    return sum((-1) ** k * t ** (2 * k) / math.factorial(2 * k + 3) for k in range(8))
+def _bernoulli(n: int) -> list[Fraction]:
+    """B_0 .. B_n exactly, from sum_{k <= m} C(m + 1, k) B_k = 0 (B_1 = -1/2)."""
+    numbers = [Fraction(1)]
+    for m in range(1, n + 1):
+        numbers.append(-sum(math.comb(m + 1, k) * numbers[k] for k in range(m)) / (m + 1))
+    return numbers
 
 
-def _one_minus_half_cot_over_t2(t: float) -> float:
-    """(1 - (t/2) cot(t/2)) / t^2 = -sum_n>=1 (-1)^n B_2n t^(2n-2) / (2n)! (Bernoulli B)."""
-    bernoulli = {
-        1: Fraction(1, 6),
-        2: Fraction(-1, 30),
-        3: Fraction(1, 42),
-        4: Fraction(-1, 30),
-        5: Fraction(5, 66),
-        6: Fraction(-691, 2730),
-        7: Fraction(7, 6),
-        8: Fraction(-3617, 510),
-    }
-    return -sum(
-        float((-1) ** n * b / math.factorial(2 * n)) * t ** (2 * n - 2)
-        for n, b in bernoulli.items()
-    )
-
-
-@pytest.mark.parametrize(
-    ("series", "reference"),
-    [
-        (configuration_space.HALF_SINC, lambda t: np.sin(t / 2) / t),
-        (configuration_space.HALF_COS, lambda t: np.cos(t / 2)),
-        (configuration_space.V_FIRST, lambda t: 2 * np.sin(t / 2) ** 2 / t**2),
-        (configuration_space.V_SECOND, _t_minus_sin_over_t3),
-        (configuration_space.V_INVERSE_SECOND, _one_minus_half_cot_over_t2),
+SERIES_TERMS = 40  # at theta <= 3 rad the first left-out term is below 1e-25 relative
+_B = _bernoulli(2 * SERIES_TERMS)
+# Power series in s = theta^2, coefficients as exact fractions, from sin, cos and
+# x cot x = sum_n (-1)^n 2^2n B_2n x^2n / (2n)!; none of them shares a formula with the
+# code's closed forms or two-term series.
+POWER_SERIES = {
+    "HALF_SINC": [  # sin(t/2) / t
+        Fraction((-1) ** k, 2 ** (2 * k + 1) * math.factorial(2 * k + 1))
+        for k in range(SERIES_TERMS)
     ],
-)
-def test_taylor_series_match_the_exact_functions(series, reference) -> None:
-    """Below the switch each series equals its function; at 2 rad the exact form does.
+    "HALF_COS": [  # cos(t/2)
+        Fraction((-1) ** k, 2 ** (2 * k) * math.factorial(2 * k)) for k in range(SERIES_TERMS)
+    ],
+    "V_FIRST": [  # (1 - cos t) / t^2
+        Fraction((-1) ** k, math.factorial(2 * k + 2)) for k in range(SERIES_TERMS)
+    ],
+    "V_SECOND": [  # (t - sin t) / t^3
+        Fraction((-1) ** k, math.factorial(2 * k + 3)) for k in range(SERIES_TERMS)
+    ],
+    "V_INVERSE_SECOND": [  # (1 - (t/2) cot(t/2)) / t^2
+        -((-1) ** n) * _B[2 * n] / math.factorial(2 * n) for n in range(1, SERIES_TERMS + 1)
+    ],
+}
+# The closed forms that cancel: (t - sin t) and 1 - (t/2) cot(t/2) are O(t^2) smaller
+# than their terms, so rounding is amplified by kappa = 1 / (t^2 f(t)) (~6 / t^2 and
+# ~12 / t^2 near zero); the other closed forms do not cancel (kappa = 1).
+CANCELLING = ("V_SECOND", "V_INVERSE_SECOND")
+MACHINE_EPSILON = float(np.finfo(float).eps)  # [-] 2^-52
 
-    The references are well-conditioned closed forms or the full power series, so every
-    coefficient counts here, even those too small to show in q or its derivatives.
+
+def _power_series(name: str, s: Fraction) -> Fraction:
+    return sum(c * s**k for k, c in enumerate(POWER_SERIES[name]))
+
+
+@pytest.mark.parametrize("name", list(POWER_SERIES))
+def test_taylor_series_match_the_exact_functions(name: str) -> None:
+    """Each angle function against its power series summed exactly (rational arithmetic):
+    the two-term Taylor branch below the switch to rounding, the closed form above it,
+    just past the switch and far from it, to rounding times its cancellation factor.
+
+    Measured: the Taylor branches within 0.8 eps; the closed forms within 0.5 eps
+    (HALF_*, V_FIRST), and the cancelling ones 1.8e-8 (V_SECOND) and 8.3e-8
+    (V_INVERSE_SECOND) relative just past the switch, theta = 1e-4 rad. V and V^-1 multiply
+    them by theta^2, so integrate and difference lose nothing there beyond rounding.
     """
-    exact, taylor = series
-    for t2 in (0.99 * SMALL_ANGLE_SQUARED, 0.25 * SMALL_ANGLE_SQUARED):
-        expected = reference(np.sqrt(t2))
-        assert abs(float(taylor(t2)) - expected) < 1e-15 * abs(expected)
-    assert abs(float(exact(0.5)) - reference(0.5)) < 1e-14
+    exact, taylor = getattr(configuration_space, name)
+    for t2 in (0.0, 0.25 * SMALL_ANGLE_SQUARED, 0.99 * SMALL_ANGLE_SQUARED):
+        expected = float(_power_series(name, Fraction(t2)))
+        assert abs(float(taylor(t2)) - expected) <= 2 * MACHINE_EPSILON * abs(expected), t2
+    for t in (math.sqrt(1.01 * SMALL_ANGLE_SQUARED), 1e-3, 0.1, 0.5, 1.0, 2.0, 3.0):
+        reference = _power_series(name, Fraction(t) ** 2)
+        kappa = float(1 / (Fraction(t) ** 2 * reference)) if name in CANCELLING else 1.0
+        expected = float(reference)
+        assert abs(float(exact(t)) - expected) <= 2 * MACHINE_EPSILON * kappa * abs(expected), t
+
+
+@pytest.mark.parametrize("name", list(POWER_SERIES))
+def test_the_switch_takes_the_series_below_and_the_closed_form_above(name: str) -> None:
+    exact, taylor = getattr(configuration_space, name)
+    t2 = cs.SX.sym("t2")
+    branches = [safe_angle_function(t2, exact, taylor), taylor(t2), exact(cs.sqrt(t2))]
+    evaluate = cs.Function("branches", [t2], branches)
+    for t2_value, branch in ((0.99 * SMALL_ANGLE_SQUARED, 1), (1.01 * SMALL_ANGLE_SQUARED, 2)):
+        values = [float(v) for v in evaluate(t2_value)]
+        assert values[0] == values[branch], (t2_value, values)
 
 
 def test_atan_series_matches_atan2() -> None:

@@ -1,14 +1,15 @@
-"""``TransitionPlayback``: a library trajectory played by the paper's transition controller.
+"""``PlayTrajectory``: a library trajectory played by the paper's transition controller.
 
 .. math::
 
     \\tau = \\tau_{ff}(t) + K_p (q_d(t) - q) + K_d (\\dot q_d(t) - \\dot q)
 
-on the actuated joints, clipped to the actuator limits, with :math:`q_d, \\dot q_d,
-\\tau_{ff}` sampled from the trajectory (mapped from its manway frame to the world for the
-tray it passes through). The feed-forward is the optimised torque: gravity compensation
-alone cannot say how the load is shared between the feet and the wheel. Past the end the
-final knot is held.
+on the actuated joints (sent as a motor command: the drivers apply the PD and clip to the
+actuator limits), with :math:`q_d, \\dot q_d, \\tau_{ff}` sampled from the trajectory
+mapped from its manway frame to the world for the tray it passes through. The
+feed-forward is the optimised torque: gravity compensation alone cannot say how the load is
+shared between the feet and the wheel. After the end the final knot is held for
+``settle`` seconds; then the behaviour is done.
 """
 
 from __future__ import annotations
@@ -20,8 +21,9 @@ import numpy as np
 import library
 from models.column import ColumnGeometry
 from models.robot_model import RobotModel
+from player.behaviours.base import Behaviour, Status
 from player.control import JointGains, TransitionController
-from player.messages import RobotState
+from player.messages import MotorCommand, RobotState
 
 # Stiff legs for the closed chains through the feet, softer arm, a stiff lead screw;
 # tuned in MuJoCo on the committed down transition.
@@ -32,12 +34,13 @@ TRANSITION_GAINS = JointGains(
 
 @dataclass(frozen=True, slots=True)
 class PlaybackConfig:
-    """Gains of the playback."""
+    """Gains of the playback and the hold after it."""
 
     gains: JointGains = TRANSITION_GAINS
+    settle: float = 1.0  # [s] the final knot held after the trajectory ends
 
 
-class TransitionPlayback:
+class PlayTrajectory(Behaviour):
     """Plays one library trajectory through the manway of tray ``tray_index``.
 
     Args:
@@ -45,13 +48,15 @@ class TransitionPlayback:
         column: the column (the manway's pose in the world).
         trajectory: the trajectory as loaded (in its manway frame).
         tray_index: the upper tray of the transition.
-        config: gains.
+        config: gains and settling time.
 
     Attributes:
         trajectory: the trajectory in the world frame.
-        max_torque_ratio: [-] the largest |tau| / tau_max commanded before clipping.
+        max_torque_ratio: [-] the largest |tau| / tau_max demanded before clipping.
         max_joint_error: [rad or m] the largest |q_d - q| seen on an actuated joint.
     """
+
+    name = "trajectory"
 
     def __init__(
         self,
@@ -61,12 +66,18 @@ class TransitionPlayback:
         tray_index: int,
         config: PlaybackConfig = PlaybackConfig(),
     ) -> None:
+        super().__init__()
+        self.name = trajectory.metadata.name
+        self.tray_index = tray_index
+        self.config = config
         self.trajectory = library.trajectory_in_world(trajectory, column, tray_index)
         self.sampler = library.TrajectorySampler(self.trajectory)
         self.q_d, self.v_d, self.tau_ff = self.sampler.buffers()
         self.controller = TransitionController(robot, config.gains)
         self.max_torque_ratio = 0.0
         self.max_joint_error = 0.0
+        self._tick = 0
+        self._ticks = 0
 
     @property
     def duration(self) -> float:
@@ -77,15 +88,30 @@ class TransitionPlayback:
         """(q, v) of the first knot, world frame, pinocchio conventions."""
         return self.trajectory.q[0].copy(), self.trajectory.v[0].copy()
 
-    def command(self, state: RobotState, elapsed: float) -> np.ndarray:
-        """Motor torques (n_act,) at ``elapsed`` [s] since the start; the buffer is reused."""
-        t = min(self.trajectory.start_time + elapsed, self.trajectory.end_time)
+    def start(self, state: RobotState, dt: float) -> None:
+        super().start(state, dt)
+        self._tick = 0
+        self._ticks = int(round((self.duration + self.config.settle) / dt))
+        self.max_torque_ratio = self.max_joint_error = 0.0
+
+    @property
+    def elapsed(self) -> float:
+        """[s] trajectory time of the last command, from its start."""
+        return max(self._tick - 1, 0) * self.dt
+
+    def tick(self, state: RobotState) -> MotorCommand | None:
+        if self._tick >= self._ticks:
+            self.finish(Status.DONE, f"{self.name} played and settled")
+            return None
+        trajectory = self.trajectory
+        t = min(trajectory.start_time + self._tick * self.dt, trajectory.end_time)
+        self._tick += 1
         self.sampler.sample(t, self.q_d, self.v_d, self.tau_ff)
         controller = self.controller
-        tau = controller.compute(state, self.q_d, self.v_d, self.tau_ff)
+        command = controller.compute(state, self.q_d, self.v_d, self.tau_ff)
         self.max_torque_ratio = max(self.max_torque_ratio, controller.torque_ratio)
         act_q = controller.act_q
         self.max_joint_error = max(
             self.max_joint_error, float(np.max(np.abs(self.q_d[act_q] - state.q[act_q])))
         )
-        return tau
+        return command

@@ -7,8 +7,9 @@ import math
 import numpy as np
 import pytest
 
+from player.backends.depth_noise import MISSING, DepthNoiseConfig, DepthNoiseModel
 from player.exceptions import SensorError
-from player.perception import MISSING, CameraIntrinsics, DepthNoiseConfig, DepthNoiseModel
+from player.perception import CameraIntrinsics
 
 CAMERA = CameraIntrinsics.from_fovy(160, 120, math.radians(65.0))
 

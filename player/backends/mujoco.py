@@ -1,0 +1,194 @@
+"""``MujocoBackend``: the column scene in MuJoCo, driven like the A1's motor drivers.
+
+Each control period runs ``substeps`` physics steps; before each one the backend applies
+every motor's command from the simulated encoders, as the real drivers do,
+
+.. math:: \\tau_m = \\mathrm{clip}\\big(\\tau + k_p (q - q_m) + k_d (\\dot q - \\dot q_m),
+          \\pm\\tau_{max}\\big),
+
+and after the last one returns what the robot's sensors read (encoders, applied torques,
+the trunk IMU, the foot contact sensors) together with the simulator's exact state. The
+IMU's orientation and rate are the exact base state; its accelerometer and the foot
+forces come from MuJoCo's sensors, which are computed before the last integration step
+(one physics step, 1 ms, old: a real sensor's latency is of that order).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from models.column import ColumnGeometry
+from models.mujoco_scene import ROOT_JOINT, build_scene, contact_geom_names
+from models.robot_model import RobotModel
+from models.state_conversion import StateConversion
+from player.backends.base import check_finite, check_state
+from player.backends.mujoco_camera import MujocoDepthCamera
+from player.backends.simulation import SimulationBackend
+from player.exceptions import BackendError
+from player.messages import ImuReading, Measurement, MotorCommand, RobotState
+
+
+@dataclass(frozen=True, slots=True)
+class MujocoBackendConfig:
+    """Settings of the simulated robot."""
+
+    damping: float = 1.0  # [N m s / rad or N s / m] joint damping applied by ``damp``
+    substeps: int = 1  # physics steps per control period
+    camera_seed: int = 0  # seed of the depth camera's noise
+
+
+class MujocoBackend(SimulationBackend):
+    """The simulated robot in the column.
+
+    Args:
+        column: the column to simulate.
+        robot: the robot model (pinocchio side).
+        config: backend settings.
+    """
+
+    def __init__(
+        self,
+        column: ColumnGeometry,
+        robot: RobotModel,
+        config: MujocoBackendConfig = MujocoBackendConfig(),
+    ) -> None:
+        self.column = column
+        self.robot = robot
+        self.config = config
+        self.model = build_scene(column)
+        self.data = mujoco.MjData(self.model)
+        self.dt = self.model.opt.timestep * config.substeps
+        self.conversion = StateConversion.from_mujoco(robot, self.model, ROOT_JOINT)
+        names = robot.actuated_joint_names
+        self.actuator_ids = np.array(
+            [self.model.actuator(n.removesuffix("_joint")).id for n in names]
+        )
+        ids = self.actuator_ids
+        consecutive = ids.size > 0 and bool(np.all(np.diff(ids) == 1))
+        # A slice writes ctrl without fancy indexing when the actuators are in joint order.
+        self._ctrl: slice | np.ndarray = slice(ids[0], ids[-1] + 1) if consecutive else ids
+        joints = [self.model.joint(n).id for n in names]
+        self._qpos = np.array([self.model.jnt_qposadr[j] for j in joints])
+        self._dof = np.array([self.model.jnt_dofadr[j] for j in joints])
+        self.tau_max = robot.tau_max
+        self._tau_min = -self.tau_max
+        n_act = len(names)
+        self._tau = np.zeros(n_act)
+        self._scratch = np.zeros(n_act)
+        self._damping = MotorCommand.damping(np.full(n_act, config.damping))
+        sensor = self.model.sensor
+        accelerometer = sensor("imu_accelerometer")
+        self._accelerometer = slice(int(accelerometer.adr[0]), int(accelerometer.adr[0]) + 3)
+        self._feet = np.array([int(sensor(f"{f}_force").adr[0]) for f in robot.foot_frames])
+        self._started = False
+        self.depth_camera: MujocoDepthCamera | None = MujocoDepthCamera(
+            robot, self.model, self.data, config.camera_seed
+        )
+
+    # ------------------------------------------------------------------ the robot's seam
+    def reset(self) -> Measurement:
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key("stand").id)
+        mujoco.mj_forward(self.model, self.data)
+        self._started = True
+        return self.measure()
+
+    def step(self, command: MotorCommand) -> Measurement:
+        if not self._started:
+            raise BackendError("MujocoBackend.step called before reset")
+        self._check(command)
+        data, tau = self.data, self._tau
+        for _ in range(self.config.substeps):
+            command.demanded_torque(data.qpos[self._qpos], data.qvel[self._dof], tau, self._scratch)
+            np.minimum(np.maximum(tau, self._tau_min, out=tau), self.tau_max, out=tau)
+            data.ctrl[self._ctrl] = tau
+            mujoco.mj_step(self.model, data)
+        return self.measure()
+
+    def damp(self) -> Measurement:
+        return self.step(self._damping)
+
+    def close(self) -> None:
+        """Release the depth camera's OpenGL context."""
+        if self.depth_camera is not None:
+            self.depth_camera.close()
+
+    def _check(self, command: MotorCommand) -> None:
+        n = self.actuator_ids.shape[0]
+        for name in ("q", "dq", "kp", "kd", "tau"):
+            array = getattr(command, name)
+            if array.shape != (n,):
+                raise BackendError(
+                    f"motor command {name} must have {n} entries, got shape {array.shape}"
+                )
+            # A sum is finite only if every entry is (the cheap test; exact one if it fails).
+            if not math.isfinite(float(array.sum())) and not np.all(np.isfinite(array)):
+                bad = int(np.flatnonzero(~np.isfinite(array))[0])
+                raise BackendError(
+                    f"motor command {name}[{bad}] is {array[bad]}: {n} finite values needed"
+                )
+
+    # ------------------------------------------------------------------- measurement
+    def true_state(self) -> RobotState:
+        """The simulator's exact state, in pinocchio conventions, checked."""
+        q = self.conversion.qpos_to_q(self.data.qpos)
+        v = self.conversion.qvel_to_v(self.data.qvel, q)
+        check_state(q, v)
+        return RobotState(time=float(self.data.time), q=q, v=v)
+
+    def measure(self) -> Measurement:
+        """What the robot's sensors read now, with the exact state beside it."""
+        data = self.data
+        truth = self.true_state()
+        measurement = Measurement(
+            time=truth.time,
+            joint_position=data.qpos[self._qpos],
+            joint_velocity=data.qvel[self._dof],
+            joint_torque=data.actuator_force[self.actuator_ids],
+            imu=ImuReading(
+                truth.q[3:7].copy(), truth.v[3:6].copy(), data.sensordata[self._accelerometer]
+            ),
+            foot_force=data.sensordata[self._feet],
+            true_state=truth,
+        )
+        check_finite(
+            ("joint_position", measurement.joint_position),
+            ("joint_velocity", measurement.joint_velocity),
+            ("imu", data.sensordata),
+        )
+        return measurement
+
+    # ---------------------------------------------------------------- simulation only
+    def set_state(self, q: np.ndarray, v: np.ndarray) -> Measurement:
+        check_state(q, v)
+        self.data.qpos[:] = self.conversion.q_to_qpos(q)
+        self.data.qvel[:] = self.conversion.v_to_qvel(v, q)
+        mujoco.mj_forward(self.model, self.data)
+        self._started = True
+        return self.measure()
+
+    def geoms_touching_world(self) -> list[str]:
+        geom_body = self.model.geom_bodyid
+        touching = set()
+        for contact in self.data.contact[: self.data.ncon]:
+            g1, g2 = int(contact.geom1), int(contact.geom2)
+            if geom_body[g1] == 0 and geom_body[g2] != 0:
+                touching.add(g2)
+            elif geom_body[g2] == 0 and geom_body[g1] != 0:
+                touching.add(g1)
+        return sorted(self.model.geom(g).name for g in touching)
+
+    def contact_geoms(self) -> dict[str, tuple[str, ...]]:
+        return contact_geom_names(self.model)
+
+    def body_touches_world(self, body: str) -> bool:
+        body_id = self.model.body(body).id
+        geom_body = self.model.geom_bodyid
+        for contact in self.data.contact[: self.data.ncon]:
+            pair = (geom_body[contact.geom1], geom_body[contact.geom2])
+            if pair in ((body_id, 0), (0, body_id)):
+                return True
+        return False

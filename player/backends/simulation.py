@@ -1,0 +1,35 @@
+"""``SimulationBackend``: what only a simulator can do, for simulation harnesses.
+
+Placing the robot at a state (to start a library trajectory at its first knot) and asking
+which robot geoms touch the world are not things a real robot offers; only tests,
+``verify`` and other simulation harnesses use them, never a behaviour or controller.
+"""
+
+from __future__ import annotations
+
+import abc
+
+import numpy as np
+
+from player.backends.base import Backend
+from player.messages import Measurement
+
+
+class SimulationBackend(Backend):
+    """A backend that is a simulator."""
+
+    @abc.abstractmethod
+    def set_state(self, q: np.ndarray, v: np.ndarray) -> Measurement:
+        """Place the robot at ``q, v`` (pinocchio conventions, world frame) and measure."""
+
+    @abc.abstractmethod
+    def geoms_touching_world(self) -> list[str]:
+        """Names of the robot geoms in contact with the world (a plate) now."""
+
+    @abc.abstractmethod
+    def contact_geoms(self) -> dict[str, tuple[str, ...]]:
+        """The robot geoms of each library contact name (``FL_foot`` ... ``wheel_contact``)."""
+
+    @abc.abstractmethod
+    def body_touches_world(self, body: str) -> bool:
+        """Whether a geom of robot body ``body`` is in contact with the world now."""
