@@ -18,6 +18,7 @@ import numpy as np  # noqa: E402
 
 from models.column import ColumnGeometry  # noqa: E402
 from player.gait import FootstepPlannerConfig  # noqa: E402
+from player.locomotion import WalkerConfig  # noqa: E402
 from player.logging import read_log, topics  # noqa: E402
 from player.safety import ManwayBarrier, SafetyFilterConfig  # noqa: E402
 
@@ -70,10 +71,29 @@ def plot_mission(
         config.manway_margin_long,
         config.manway_margin_short,
     )
+    deviation = WalkerConfig().base_deviation  # [m] the filter's bound on |base - phi|
+    inner = rim - deviation
+    top.plot(
+        center[0] + inner * np.cos(angle),
+        center[1] + inner * np.sin(angle),
+        ":",
+        color="0.6",
+        label="the filter's h2 = 0 for phi",
+    )
+    grown = ManwayBarrier.from_vertices(
+        column.manway_vertices_in_world(tray_index),
+        config.manway_margin_long,
+        config.manway_margin_short,
+        deviation,
+    )
     x, y = np.meshgrid(np.linspace(-1, 1, 300) + center[0], np.linspace(-1, 1, 300) + center[1])
-    values = np.vectorize(lambda a, b: barrier.value(np.array([a, b])))(x, y)
-    top.contour(x, y, values, levels=[0.0], colors="tab:green", linestyles="--")
-    top.plot([], [], "--", color="tab:green", label="h1 = 0")
+    for shape, style, label in (
+        (barrier, "--", "h1 = 0 (the measured base stays out)"),
+        (grown, ":", f"the filter's h1 = 0 for phi (grown by {100 * deviation:.1f} cm)"),
+    ):
+        values = np.vectorize(lambda a, b, s=shape: s.value(np.array([a, b])))(x, y)
+        top.contour(x, y, values, levels=[0.0], colors="tab:green", linestyles=style)
+        top.plot([], [], style, color="tab:green", label=label)
     top.plot(phi[:, 0], phi[:, 1], "-", color="tab:orange", label="filter base point phi")
     top.plot(base[:, 0], base[:, 1], "-", color="0.3", lw=0.8, label="measured base")
     if len(feet):
@@ -83,8 +103,8 @@ def plot_mission(
     top.set_ylabel("y [m]")
     top.legend(loc="lower left", fontsize=7)
     top.set_title(f"tray {tray_index}: route, barriers and footholds")
-    bottom.plot(t, h1, label="h1 (manway)")
-    bottom.plot(t, h2, label="h2 (rim) [m^2]")
+    bottom.plot(t, h1, label="filter's h1 at phi (grown ellipse)")
+    bottom.plot(t, h2, label="filter's h2 at phi (shrunk circle) [m^2]")
     bottom.axhline(0.0, color="k", lw=0.5)
     bottom.set_xlabel("t [s]")
     bottom.legend(fontsize=8)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from player.backends.base import Backend, check_finite, check_state
+from player.backends.base import DAMPING, Backend, check_finite, check_state
 from player.backends.camera import DepthCamera
 from player.backends.mock import MockBackend
 from player.backends.simulation import SimulationBackend
@@ -22,6 +22,7 @@ if TYPE_CHECKING:
     from player.backends.mujoco import MujocoBackend, MujocoBackendConfig
 
 __all__ = [
+    "DAMPING",
     "Backend",
     "DepthCamera",
     "MockBackend",

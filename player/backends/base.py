@@ -25,6 +25,8 @@ from player.backends.camera import DepthCamera
 from player.exceptions import SensorError
 from player.messages import Measurement, MotorCommand
 
+DAMPING = 1.0  # [N m s / rad or N s / m] per-joint gain of the safe damping command
+
 
 class Backend(abc.ABC):
     """A robot the player can drive.

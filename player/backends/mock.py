@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 
 from models.robot_model import RobotModel
-from player.backends.base import Backend
+from player.backends.base import DAMPING, Backend
 from player.exceptions import BackendError
 from player.messages import ImuReading, Measurement, MotorCommand, RobotState
 
@@ -57,7 +57,7 @@ class MockBackend(Backend):
         self._state = self._initial
         self._act_q = np.array([robot.joint_q_index(n) for n in robot.actuated_joint_names])
         self._act_v = np.asarray(robot.actuated_v_indices)
-        self._damping = MotorCommand.damping(np.ones(self._act_v.size))
+        self._damping = MotorCommand.damping(np.full(self._act_v.size, DAMPING))
         self._ticks = 0
         self._started = False
         self.commands: list[MotorCommand] = []

@@ -25,7 +25,7 @@ from models.column import ColumnGeometry
 from models.mujoco_scene import ROOT_JOINT, build_scene, contact_geom_names
 from models.robot_model import RobotModel
 from models.state_conversion import StateConversion
-from player.backends.base import check_finite, check_state
+from player.backends.base import DAMPING, check_finite, check_state
 from player.backends.mujoco_camera import MujocoDepthCamera
 from player.backends.simulation import SimulationBackend
 from player.exceptions import BackendError
@@ -36,7 +36,7 @@ from player.messages import ImuReading, Measurement, MotorCommand, RobotState
 class MujocoBackendConfig:
     """Settings of the simulated robot."""
 
-    damping: float = 1.0  # [N m s / rad or N s / m] joint damping applied by ``damp``
+    damping: float = DAMPING  # [N m s / rad or N s / m] joint damping applied by ``damp``
     substeps: int = 1  # physics steps per control period
     camera_seed: int = 0  # seed of the depth camera's noise
 

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from player.backends.base import DAMPING
 from player.behaviours.base import Behaviour, Status
 from player.messages import MotorCommand, RobotState
 
@@ -18,7 +19,7 @@ from player.messages import MotorCommand, RobotState
 class DampConfig:
     """Damping gain and length."""
 
-    damping: float = 1.0  # [N m s / rad or N s / m] every joint
+    damping: float = DAMPING  # [N m s / rad or N s / m] every joint
     duration: float = 1.0  # [s] done after this long
 
 

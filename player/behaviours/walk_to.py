@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from player.behaviours.base import Behaviour, LogSink, Status
+from player.gait import FootstepPlan
 from player.locomotion import LocomotionStack
 from player.logging import topics
 from player.messages import MotorCommand, RobotState
@@ -71,9 +72,16 @@ class WalkTo(Behaviour):
     def log(self, sink: LogSink, state: RobotState) -> None:
         walker = self.stack.walker
         plan = walker.last_plan
-        if plan is not None and plan is not self._plan:
+        if plan is not self._plan:
+            previous = self._plan
+            if isinstance(previous, FootstepPlan):  # its swing is over: the foot is down
+                landed = walker.footholds[previous.leg_index]
+                sink.log(topics.LANDED, state.time, leg=previous.leg, position=landed)
             self._plan = plan
-            sink.log(topics.FOOTHOLD, state.time, leg=plan.leg, target=plan.target_foot_in_world)
+            if plan is not None:
+                sink.log(
+                    topics.FOOTHOLD, state.time, leg=plan.leg, target=plan.target_foot_in_world
+                )
         result = walker.last_filter
         if result is not None:
             sink.log_sample(topics.CBF, state.time, phi=walker.phi, h1=result.h1, h2=result.h2)

@@ -11,7 +11,7 @@ the robot is a backend's::
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -48,11 +48,18 @@ class LocomotionStack:
         filter_config: SafetyFilterConfig | None = None,
         walker_config: WalkerConfig | None = None,
     ) -> LocomotionStack:
-        """The stack for tray ``tray_index``, at control period ``dt`` [s]."""
-        safety = SafetyFilter.from_column(column, tray_index, dt, filter_config)
-        walker = QuasiStaticWalker(
-            robot, column, tray_index, safety, walker_config or WalkerConfig()
+        """The stack for tray ``tray_index``, at control period ``dt`` [s].
+
+        The filter's barriers are tightened by the walker's bound on how far the measured
+        base strays from the filter's point (``WalkerConfig.base_deviation``), so that
+        h1, h2 >= 0 hold where the robot really is.
+        """
+        walker_config = walker_config or WalkerConfig()
+        filter_config = replace(
+            filter_config or SafetyFilterConfig(), base_deviation=walker_config.base_deviation
         )
+        safety = SafetyFilter.from_column(column, tray_index, dt, filter_config)
+        walker = QuasiStaticWalker(robot, column, tray_index, safety, walker_config)
         controller = WholeBodyController(robot, friction=column.friction, dt=dt)
         return cls(walker, controller, dt)
 

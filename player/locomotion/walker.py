@@ -43,9 +43,17 @@ class WalkerConfig:
     arrival_tolerance: float = 0.01  # [m] phi this close to the goal, standing: arrived
     settled_foot_error: float = 0.06  # [m] feet this close to nominal: stop stepping
     max_sway: float = 0.05  # [m] if the body would sway further from phi, phi waits
+    sway_limit: float = 0.09  # [m] the body never sways further than this from phi (clamped)
+    tracking_allowance: float = 0.015  # [m] bound on |measured base - its reference|
     max_speed: float = 0.028  # [m/s] |nu| the gait's steps can follow (scaled down beyond)
     max_shift_speed: float = 0.08  # [m/s] mean body speed of a shift; longer shifts last longer
     planner: FootstepPlannerConfig = FootstepPlannerConfig()
+
+    @property
+    def base_deviation(self) -> float:
+        """[m] bound on |measured base - phi|: the sway limit plus the tracking allowance;
+        the safety filter is tightened by it (``SafetyFilterConfig.base_deviation``)."""
+        return self.sway_limit + self.tracking_allowance
 
 
 def smoothstep(x: float) -> tuple[float, float]:
@@ -69,7 +77,8 @@ class QuasiStaticWalker:
         velocity: [m/s] (2,) the command applied to phi: the filter's, scaled to max_speed.
         look_yaw: [rad] yaw of the body relative to its walking heading, applied only while
             standing (set with :meth:`look`); look_yaw_rate [rad/s] its rate.
-        sway: [m] (2,) body offset from phi.
+        sway: [m] (2,) body offset from phi, within ``config.sway_limit``.
+        sway_clamps: shifts whose sway target had to be cut to that limit.
         footholds: [m] (4, 3) foot-sphere centres of the stance feet (FL, FR, RL, RR).
         stance: (4,) which feet are down.
         last_filter: the safety filter's result of the last tick.
@@ -112,6 +121,7 @@ class QuasiStaticWalker:
         self._base3 = np.zeros(3)
         self._waiting = False
         self._shift_now = self.shift_duration  # [s] duration of the current shift
+        self.sway_clamps = 0  # shifts whose sway target was cut to config.sway_limit
 
     # -------------------------------------------------------------------------- set-up
     def start(self, state: RobotState, dt: float) -> None:
@@ -166,6 +176,10 @@ class QuasiStaticWalker:
         self._waiting = bool(np.hypot(*self._sway_target) > self.config.max_sway)
         if self._waiting:
             self._sway_target[:] = plan.body_shift_target_in_world - self._com_offset - self.phi
+        reach = float(np.hypot(*self._sway_target))
+        if reach > self.config.sway_limit:  # keep |p - phi| within the filter's bound
+            self._sway_target *= self.config.sway_limit / reach
+            self.sway_clamps += 1
         travel = float(np.hypot(*(self._sway_target - self._sway_start)))
         self._shift_now = max(self.shift_duration, travel / self.config.max_shift_speed)
 

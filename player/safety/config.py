@@ -28,6 +28,11 @@ class SafetyFilterConfig:
         manway_margin_short: [m] rho_s, the same across the manway.
         base_rim_margin: [m] epsilon of h2: the base point stays within
             tray_radius - base_rim_margin of the tray centre.
+        base_deviation: [m] d, a bound on the distance from the filter's point phi to the
+            measured base (the gait's sway plus tracking error). Both barriers are tightened
+            by it (the ellipse grown by d in every direction, the circle shrunk by d), so that
+            h1, h2 >= 0 hold at the measured base, not only at phi; 0 gives the paper's
+            barriers on phi. The locomotion stack sets it from the walker's sway limit.
         enable_manway: whether h1 is enforced at start (switchable per mission phase).
         enable_rim: whether h2 is enforced at start.
     """
@@ -41,6 +46,7 @@ class SafetyFilterConfig:
     manway_margin_long: float = 0.05
     manway_margin_short: float = 0.05
     base_rim_margin: float = 0.20
+    base_deviation: float = 0.0
     enable_manway: bool = True
     enable_rim: bool = True
 
@@ -55,7 +61,12 @@ class SafetyFilterConfig:
         for name in ("gain_x", "gain_y", "alpha_manway", "alpha_rim"):
             if getattr(self, name) <= 0.0:
                 raise SafetyFilterError(f"SafetyFilterConfig.{name}: must be positive")
-        for name in ("manway_margin_long", "manway_margin_short", "base_rim_margin"):
+        for name in (
+            "manway_margin_long",
+            "manway_margin_short",
+            "base_rim_margin",
+            "base_deviation",
+        ):
             if getattr(self, name) < 0.0:
                 raise SafetyFilterError(f"SafetyFilterConfig.{name}: must be >= 0")
         for axis in range(2):

@@ -40,6 +40,21 @@ which is the paper's form with :math:`\varepsilon_l = a - L_l = \sqrt2 \rho_l -
 :math:`a = L_l + \varepsilon` with the *full* side length is consistent with this).
 Taking :math:`a = L_l/2 + \varepsilon` instead would leave the rectangle's corners outside
 the ellipse for any margin below :math:`(\sqrt2 - 1) L_l/2`.
+
+Clearance. The filter's point :math:`\varphi` is not where the robot is: the measured base
+is :math:`\varphi` plus the gait's sway plus tracking error, within a bound :math:`d`. So
+that :math:`h_1 \ge 0` holds at the measured base, the filter can use an ellipse
+:math:`E' \supseteq E \oplus B_d` (the paper's ellipse grown by :math:`d` in every
+direction): then :math:`h_1'(\varphi) \ge 0` and :math:`|p - \varphi| \le d` give
+:math:`h_1(p) \ge 0`. With support functions :math:`\sigma_E(u) = \sqrt{a^2u_1^2 + b^2u_2^2}`
+(unit :math:`u` in the ellipse's axes), :math:`E'` with :math:`b' = b + d` contains the
+grown set iff for all :math:`t = u_1^2 \in [0, 1]`
+
+.. math:: a'^2 t + b'^2 (1 - t) \ge \big(\sqrt{a^2 t + b^2 (1 - t)} + d\big)^2,
+
+and :meth:`ManwayBarrier.from_vertices` takes the smallest such :math:`a'` (the maximum over
+a fine grid of :math:`t`, plus 1e-9 m). :math:`a' = a + d, b' = b + d` would not do: the
+inequality fails between the axes (by 2.4 mm for the default manway and a 0.1 m bound).
 """
 
 from __future__ import annotations
@@ -104,7 +119,11 @@ class ManwayBarrier:
 
     @classmethod
     def from_vertices(
-        cls, vertices_in_world: np.ndarray, margin_long: float, margin_short: float
+        cls,
+        vertices_in_world: np.ndarray,
+        margin_long: float,
+        margin_short: float,
+        clearance: float = 0.0,
     ) -> ManwayBarrier:
         """Build the barrier from the manway's four corners, in order around the rectangle.
 
@@ -113,6 +132,8 @@ class ManwayBarrier:
                 ``ColumnGeometry.manway_vertices_in_world`` or the perception stack.
             margin_long: [m] rho_l, robot half-size margin added along the long side.
             margin_short: [m] rho_s, margin added along the short side.
+            clearance: [m] d, the ellipse grown to contain every point within d of the
+                paper's ellipse (see the module docstring); 0 gives the paper's.
 
         Raises:
             SafetyFilterError: The vertices are not a rectangle (degenerate, unordered or
@@ -122,7 +143,11 @@ class ManwayBarrier:
         v = np.asarray(vertices_in_world, dtype=float)
         if v.shape != (4, 2) or not np.all(np.isfinite(v)):
             raise SafetyFilterError(f"manway vertices must be a finite (4, 2) array, got {v.shape}")
-        for name, value in (("margin_long", margin_long), ("margin_short", margin_short)):
+        for name, value in (
+            ("margin_long", margin_long),
+            ("margin_short", margin_short),
+            ("clearance", clearance),
+        ):
             if not (math.isfinite(value) and value >= 0.0):
                 raise SafetyFilterError(f"ManwayBarrier: {name} must be >= 0, got {value}")
         edges = np.roll(v, -1, axis=0) - v
@@ -144,12 +169,9 @@ class ManwayBarrier:
         yaw = math.atan2(long_edge[1], long_edge[0])
         yaw = (yaw + 0.5 * math.pi) % math.pi - 0.5 * math.pi  # an ellipse has yaw mod pi
         length, width = max(side_a, side_b), min(side_a, side_b)
-        return cls.from_ellipse(
-            v.mean(axis=0),
-            yaw,
-            math.sqrt(2.0) * (0.5 * length + margin_long),
-            math.sqrt(2.0) * (0.5 * width + margin_short),
-        )
+        a = math.sqrt(2.0) * (0.5 * length + margin_long)
+        b = math.sqrt(2.0) * (0.5 * width + margin_short)
+        return cls.from_ellipse(v.mean(axis=0), yaw, *grown_semi_axes(a, b, clearance))
 
     def value(self, position_in_world: np.ndarray) -> float:
         """h1 [-] at a base position [m] (2,)."""
@@ -159,3 +181,19 @@ class ManwayBarrier:
     def gradient(self, position_in_world: np.ndarray) -> np.ndarray:
         """Gradient of h1 [1/m] (2,) at a base position [m] (2,)."""
         return 2.0 * self.A @ np.asarray(position_in_world, dtype=float) + self.B
+
+
+def grown_semi_axes(a: float, b: float, clearance: float) -> tuple[float, float]:
+    """Semi-axes [m] (a', b') of an ellipse that contains the ellipse (a, b) grown by
+    ``clearance`` [m] in every direction, with b' = b + clearance and a' the smallest that
+    does (see the module docstring). The axes may come in either order."""
+    if clearance == 0.0:
+        return a, b
+    swap = a < b
+    if swap:
+        a, b = b, a
+    t = np.linspace(1e-6, 1.0, 20001)
+    grown = (np.sqrt(a * a * t + b * b * (1.0 - t)) + clearance) ** 2
+    b_grown = b + clearance
+    a_grown = math.sqrt(float(np.max((grown - b_grown**2 * (1.0 - t)) / t))) + 1e-9
+    return (b_grown, a_grown) if swap else (a_grown, b_grown)

@@ -179,11 +179,12 @@ class SafetyFilter:
             column.manway_vertices_in_world(tray_index),
             config.manway_margin_long,
             config.manway_margin_short,
+            config.base_deviation,
         )
         rim = RimBarrier.from_tray(
             column.tray_center_in_world(tray_index)[:2],
             column.tray_radius,
-            config.base_rim_margin,
+            config.base_rim_margin + config.base_deviation,
         )
         return cls(dt, config, manway, rim)
 
@@ -208,7 +209,10 @@ class SafetyFilter:
         """Refit h1 to four perceived manway corners [m] (4, 2), world frame."""
         self.set_manway_barrier(
             ManwayBarrier.from_vertices(
-                vertices_in_world, self.config.manway_margin_long, self.config.manway_margin_short
+                vertices_in_world,
+                self.config.manway_margin_long,
+                self.config.manway_margin_short,
+                self.config.base_deviation,
             )
         )
 

@@ -18,6 +18,7 @@ from player.behaviours import WalkTo
 from player.gait import FootstepPlannerConfig
 from player.locomotion import LocomotionStack, default_route
 from player.runner import Runner
+from player.safety import ManwayBarrier, RimBarrier
 
 WAYPOINT_TOLERANCE = 0.05  # [m]
 MANWAY_BUFFER = FootstepPlannerConfig().manway_buffer  # [m] footholds outside the manway box
@@ -63,13 +64,21 @@ def test_walks_waypoints_safely(make_column):
         "h2_measured": math.inf,
         "corner_margin": math.inf,
         "tilt": 0.0,
+        "deviation": 0.0,
     }
     plans = []
 
     with MujocoBackend(column, robot) as backend:
         stack = LocomotionStack.create(column, robot, 0, backend.dt)
         walker = stack.walker
-        manway, rim = walker.filter.manway, walker.filter.rim  # the true geometry here
+        # The paper's barriers on the true geometry (the filter's are grown by the bound).
+        config = walker.filter.config
+        manway = ManwayBarrier.from_vertices(
+            column.manway_vertices_in_world(0),
+            config.manway_margin_long,
+            config.manway_margin_short,
+        )
+        rim = RimBarrier.from_tray(column.center, column.tray_radius, config.base_rim_margin)
         trunk = backend.model.geom_size[backend.model.geom("trunk_geom0").id]  # half sizes
         footprint = np.array(
             [[sx * trunk[0], sy * trunk[1], 0.0] for sx in (-1, 1) for sy in (-1, 1)]
@@ -80,6 +89,7 @@ def test_walks_waypoints_safely(make_column):
             worst["h1"] = min(worst["h1"], result.h1)
             worst["h2"] = min(worst["h2"], result.h2)
             base = state.q[:2]  # where the robot really is (MuJoCo's base)
+            worst["deviation"] = max(worst["deviation"], float(np.hypot(*(base - walker.phi))))
             worst["h1_measured"] = min(worst["h1_measured"], manway.value(base))
             worst["h2_measured"] = min(worst["h2_measured"], rim.value(base))
             rotation = pin.Quaternion(state.q[3:7]).toRotationMatrix()
@@ -104,11 +114,14 @@ def test_walks_waypoints_safely(make_column):
             max_tau_ratio = max(max_tau_ratio, result.max_torque_ratio)
             errors.append(float(np.linalg.norm(result.state.q[:2] - goal)))
 
-    print(f"worst on the measured robot: {worst}")
+    print(f"worst on the measured robot: {worst}; sway clamps {walker.sway_clamps}")
     assert max(errors) < WAYPOINT_TOLERANCE, errors
     assert worst["h1"] >= 0.0 and worst["h2"] >= 0.0, worst  # the filter's own point
     assert worst["h1_measured"] >= 0.0 and worst["h2_measured"] >= 0.0, worst  # the robot
     assert worst["corner_margin"] >= 0.0, worst
+    # The bound the filter was tightened by holds (the sway is clamped to its limit: counted
+    # in walker.sway_clamps, 1 on each route; the tracking part is what is measured here).
+    assert worst["deviation"] <= walker.config.base_deviation, worst
     assert worst["tilt"] < 0.2
     assert max_tau_ratio <= 1.0  # demanded torque, before the drivers' clip
     assert len(footholds) > 20

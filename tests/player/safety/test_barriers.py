@@ -8,7 +8,14 @@ import numpy as np
 import pytest
 
 from models.column import default_column
-from player.safety import ManwayBarrier, RimBarrier, SafetyFilterConfig, SafetyFilterError
+from player.safety import (
+    ManwayBarrier,
+    RimBarrier,
+    SafetyFilter,
+    SafetyFilterConfig,
+    SafetyFilterError,
+)
+from player.safety.manway_barrier import grown_semi_axes
 
 
 def _rectangle(center, yaw, length, width) -> np.ndarray:
@@ -108,3 +115,32 @@ def test_bad_vertices_are_rejected(vertices: np.ndarray) -> None:
 def test_rim_without_room_is_rejected() -> None:
     with pytest.raises(SafetyFilterError, match="margin"):
         RimBarrier.from_tray(np.zeros(2), 0.5, 0.6)
+
+
+@pytest.mark.parametrize(
+    ("a", "b", "d"), [(0.564, 0.340, 0.105), (0.30, 0.29, 0.05), (0.2, 0.6, 0.1)]
+)
+def test_the_grown_ellipse_contains_every_point_within_the_clearance(a, b, d):
+    """E' from grown_semi_axes contains E + B_d (sampled densely), touches it, and the naive
+    (a + d, b + d) does not contain it when the axes differ."""
+    grown_a, grown_b = grown_semi_axes(a, b, d)
+    theta = np.linspace(0.0, 2 * np.pi, 3000)[:, None]
+    phi = np.linspace(0.0, 2 * np.pi, 300)[None, :]
+    x = a * np.cos(theta) + d * np.cos(phi)
+    y = b * np.sin(theta) + d * np.sin(phi)
+    inside = (x / grown_a) ** 2 + (y / grown_b) ** 2 - 1.0
+    assert inside.max() <= 1e-8  # contained
+    assert inside.max() > -1e-4  # and tight: the grown set touches E'
+    naive = (x / (a + d)) ** 2 + (y / (b + d)) ** 2 - 1.0
+    if abs(a - b) > 0.05:
+        assert naive.max() > 1e-3
+    assert grown_semi_axes(a, b, 0.0) == (a, b)
+
+
+def test_the_filter_is_tightened_by_the_base_deviation():
+    column = default_column()
+    plain = SafetyFilter.from_column(column, 0, 0.001)
+    tight = SafetyFilter.from_column(column, 0, 0.001, SafetyFilterConfig(base_deviation=0.1))
+    assert tight.manway.semi_axis_short == pytest.approx(plain.manway.semi_axis_short + 0.1)
+    assert tight.manway.semi_axis_long > plain.manway.semi_axis_long + 0.1
+    assert tight.rim.radius == pytest.approx(plain.rim.radius - 0.1)
