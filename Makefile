@@ -30,8 +30,11 @@ test: $(STAMP)  ## run the whole test suite, slow physics cases included
 test-fast: $(STAMP)  ## run the tests without the slow end-to-end cases
 	$(PY) -m pytest -m 'not slow'
 
-library: $(STAMP)  ## regenerate the transition trajectory library
-	$(PY) -m trajopt build
+COLUMN ?= models/columns/default.toml
+
+library: $(STAMP)  ## regenerate the library and verify it in MuJoCo: make library [COLUMN=FILE]
+	$(PY) -m trajopt build --column $(COLUMN)
+	$(PY) -m player verify --column $(COLUMN)
 
 view: $(STAMP)  ## animate a library trajectory in Meshcat: make view NAME=down
 	$(PY) -m trajopt view $(NAME)

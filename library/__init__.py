@@ -32,8 +32,12 @@ from library.exceptions import (
     TrajectoryNotFoundError,
 )
 from library.file_format import FORMAT_ID, load, save
-from library.frames import trajectory_in_world, transform_trajectory
-from library.index import DATA_DIR, available
+from library.frames import (
+    trajectory_in_world,
+    transform_trajectory,
+    transform_transition_to_world,
+)
+from library.index import BUILT_DIR, DATA_DIR, available, directory_for
 from library.metadata import (
     SCHEMA_VERSION,
     TRAJECTORY_KINDS,
@@ -48,6 +52,7 @@ from library.validation import validate_trajectory
 
 __all__ = [
     "CONTACT_NAMES",
+    "BUILT_DIR",
     "DATA_DIR",
     "FORMAT_ID",
     "SCHEMA_VERSION",
@@ -69,9 +74,11 @@ __all__ = [
     "TransitionGeometry",
     "available",
     "code_version",
+    "directory_for",
     "load",
     "save",
     "trajectory_in_world",
     "transform_trajectory",
+    "transform_transition_to_world",
     "validate_trajectory",
 ]

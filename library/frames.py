@@ -27,8 +27,21 @@ from models import ColumnGeometry
 RIGID_TOLERANCE = 1e-9  # [-] allowed deviation of R^T R from identity and of det R from 1
 
 
+TURN = np.diag([-1.0, -1.0, 1.0, 1.0])  # the manway frame turned by pi about its z axis
+
+
+def transform_transition_to_world(
+    column: ColumnGeometry, tray_index: int, turned: bool = False
+) -> np.ndarray:
+    """Homogeneous transform (4, 4) from the frame a transition is written in to the world:
+    tray ``tray_index``'s manway frame, turned by pi about z if ``turned`` (the hole is
+    symmetric, so the same motion fits it from either long side)."""
+    transform = column.transform_manway_to_world(tray_index)
+    return transform @ TURN if turned else transform
+
+
 def trajectory_in_world(
-    trajectory: Trajectory, column: ColumnGeometry, tray_index: int
+    trajectory: Trajectory, column: ColumnGeometry, tray_index: int, turned: bool = False
 ) -> Trajectory:
     """The trajectory played through tray ``tray_index``'s manway, base poses in the world.
 
@@ -38,6 +51,7 @@ def trajectory_in_world(
         tray_index: the tray whose manway the motion passes through (the upper tray of a
             transition: ``i`` for down from tray ``i`` to ``i + 1``, and for up from
             ``i + 1`` to ``i``).
+        turned: play it in the manway frame turned by pi about z (the other long side).
 
     Returns:
         A new trajectory with ``frame == "world:tray<i>"`` (which :func:`library.save` refuses).
@@ -66,7 +80,9 @@ def trajectory_in_world(
             f"{column.source}: " + "; ".join(differences)
         )
     return transform_trajectory(
-        trajectory, column.transform_manway_to_world(tray_index), f"world:tray{tray_index}"
+        trajectory,
+        transform_transition_to_world(column, tray_index, turned),
+        f"world:tray{tray_index}" + (":turned" if turned else ""),
     )
 
 

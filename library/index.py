@@ -6,6 +6,7 @@ from pathlib import Path
 
 from library.exceptions import TrajectoryNotFoundError
 from library.validation import NAME_PATTERN
+from models.column import ColumnGeometry, default_column
 
 DATA_DIR = Path(__file__).resolve().parent / "data"
 FILE_SUFFIX = ".npz"
@@ -45,3 +46,27 @@ def resolve(path_or_name: str | Path, directory: str | Path = DATA_DIR) -> Path:
             f"{path}: no trajectory named {path_or_name!r} (available: {names})"
         )
     return path
+
+
+BUILT_DIR = DATA_DIR.parent / "built"  # libraries made for other column geometries
+
+
+def directory_for(column: ColumnGeometry) -> Path:
+    """Where the library for ``column`` lives: the committed one for the default geometry,
+    else ``library/built/<geometry>/`` (``make library COLUMN=FILE`` writes there, so a
+    build for another column never overwrites the committed files).
+
+    The geometry is what a transition depends on: tray spacing, plate thickness, manway
+    size and friction, in mm and hundredths.
+    """
+    mine, default = _geometry_name(column), _geometry_name(default_column())
+    return DATA_DIR if mine == default else BUILT_DIR / mine
+
+
+def _geometry_name(column: ColumnGeometry) -> str:
+    g = column.transition_geometry()
+    return (
+        f"spacing{1000 * g['tray_spacing']:.1f}mm_plate{1000 * g['plate_thickness']:.2f}mm_"
+        f"manway{1000 * g['manway_length']:.1f}x{1000 * g['manway_width']:.1f}mm_"
+        f"friction{column.friction:.2f}"
+    )

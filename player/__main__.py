@@ -16,6 +16,7 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen depth camera; must precede mujoco
 
+from library import directory_for  # noqa: E402
 from models.column import DEFAULT_COLUMN_FILE, ColumnGeometry, load_column  # noqa: E402
 from models.exceptions import ModelError  # noqa: E402
 from models.robot_model import RobotModel, base_roll_pitch  # noqa: E402
@@ -105,20 +106,42 @@ def _mission(column: ColumnGeometry, log_path: str, time_per_waypoint: float) ->
     return 0
 
 
-def _transition(column: ColumnGeometry, name: str, tray: int, log_path: str) -> int:
+def _transition(
+    column: ColumnGeometry,
+    name: str,
+    tray: int,
+    log_path: str,
+    directory: str,
+    allow_unverified: bool,
+) -> int:
     import library
     from player.trials import play_transition
+    from player.verification.gate import verified_entry
+    from player.verification.heading import HeadingError
 
     if not 0 <= tray < column.n_trays - 1:
         raise InputError(
             f"{column.source}: tray: {tray}: a transition needs a tray below it (the column "
             f"has trays 0..{column.n_trays - 1})"
         )
-    print(f"-> playing {name!r} through the manway of tray {tray} in MuJoCo", flush=True)
+    robot = RobotModel()
     try:
-        outcome = play_transition(RobotModel(), column, name, tray, log_path)
-    except library.LibraryError as error:
+        entry = verified_entry(robot, column, name, tray, directory, allow_unverified)
+    except (library.LibraryError, HeadingError) as error:
         raise InputError(str(error)) from None
+    heading = "turned by pi" if entry.turned else "in the manway frame"
+    print(f"-> playing {name!r} through the manway of tray {tray} ({heading}) in MuJoCo")
+    if not entry.verified:
+        print(f"   UNVERIFIED (allowed by --allow-unverified): {entry.reason}", flush=True)
+    outcome = play_transition(
+        robot,
+        column,
+        entry.trajectory,
+        tray,
+        log_path,
+        turned=entry.turned,
+        unverified=entry.reason,
+    )
     roll, pitch = outcome.roll_pitch
     heights = ", ".join(f"{h:.3f}" for h in outcome.feet_heights)
     trays = ", ".join(f"{t.height:.3f}" for t in column.trays)
@@ -134,6 +157,41 @@ def _transition(column: ColumnGeometry, name: str, tray: int, log_path: str) -> 
         print(f"FAULT: {outcome.fault}")
         return 1
     return 0
+
+
+def _verify(column: ColumnGeometry, directory: str, only: list[str] | None) -> int:
+    import library
+    from player.verification.verify import verify_library
+
+    if not Path(directory).is_dir():
+        raise InputError(f"{directory}: no such library directory")
+    print(f"verifying {directory} on {column.source} in MuJoCo (about 20 s per row)")
+    header = (
+        f"{'entry':<8} {'tray':>4} {'heading':<8} {'on plate':>9} {'base':>7} {'tilt':>6} "
+        f"{'unplanned':>9} {'over tau':>8}  verdict"
+    )
+    print(header, flush=True)
+
+    def row(result) -> None:  # noqa: ANN001 - a VerifyResult
+        v, m = result.verdict, result.verdict.measured
+        cells = (
+            f"{m.get('contact_on_plate', float('nan')) * 1000:7.1f}mm "
+            f"{m.get('base_from_plan', float('nan')) * 100:5.1f}cm "
+            f"{m.get('tilt', float('nan')):6.3f} "
+            f"{m.get('unscheduled_contact', float('nan')):8.3f}s "
+            f"{m.get('time_over_torque_limit', float('nan')) * 1000:6.0f}ms"
+        )
+        heading = "turned" if v.turned else "manway"
+        verdict = "PASS" if v.passed else "FAIL: " + "; ".join(v.failed)
+        print(f"{v.entry:<8} {v.tray:>4} {heading:<8} {cells}  {verdict}", flush=True)
+
+    try:
+        results = verify_library(RobotModel(), column, directory, only, on_result=row)
+    except library.LibraryError as error:
+        raise InputError(str(error)) from None
+    passed = sum(r.verdict.passed for r in results)
+    print(f"{passed} of {len(results)} passed; verdicts in {Path(directory) / 'verdicts.json'}")
+    return 0 if results and passed == len(results) else 1
 
 
 def _plot(column: ColumnGeometry, log: str, out: str | None) -> int:
@@ -169,13 +227,33 @@ def _parser() -> argparse.ArgumentParser:
     mission.add_argument(
         "--time-per-waypoint", type=float, default=90.0, help="robot time per waypoint [s]"
     )
+
+    def library_options(command: argparse.ArgumentParser) -> None:
+        command.add_argument(
+            "--library", default=None, help="trajectory library (default: the column's)"
+        )
+        command.add_argument(
+            "--allow-unverified",
+            action="store_true",
+            help="play entries without a passing verdict (experiments; logged)",
+        )
+
     transition = commands.add_parser("transition", help="play a library transition in MuJoCo")
     transition.add_argument("name", help="library trajectory, e.g. down or up")
     transition.add_argument("--tray", type=int, default=0, help="upper tray of the transition")
     column_option(transition)
+    library_options(transition)
     transition.add_argument(
         "--log", default=str(Path("logs") / "transition.mcap"), help="MCAP log file to write"
     )
+    verify = commands.add_parser(
+        "verify", help="play every library entry at every tray in MuJoCo and record verdicts"
+    )
+    column_option(verify)
+    verify.add_argument(
+        "--library", default=None, help="trajectory library (default: the column's)"
+    )
+    verify.add_argument("--only", nargs="*", default=None, help="entry names to verify")
     plot = commands.add_parser("plot", help="draw a mission log as a PNG")
     plot.add_argument("log", help="MCAP log written by `mission`")
     column_option(plot)
@@ -187,9 +265,14 @@ def main(argv: list[str] | None = None) -> int:
     try:
         args = _parser().parse_args(argv)
         column = load_column(args.column)
+        if getattr(args, "library", "") is None:
+            args.library = str(directory_for(column))
         commands: dict[str, Callable[[], int]] = {
             "mission": lambda: _mission(column, args.log, args.time_per_waypoint),
-            "transition": lambda: _transition(column, args.name, args.tray, args.log),
+            "transition": lambda: _transition(
+                column, args.name, args.tray, args.log, args.library, args.allow_unverified
+            ),
+            "verify": lambda: _verify(column, args.library, args.only),
             "plot": lambda: _plot(column, args.log, args.out),
         }
         return commands[args.command]()

@@ -11,45 +11,64 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import pinocchio as pin
 
 import library
 from models.column import ColumnGeometry
-from models.robot_description import FOOT_RADIUS
+from models.contact_points import contact_points_in_world
 from models.robot_model import RobotModel
 from player.backends import MujocoBackend
-from player.behaviours import PlayTrajectory
+from player.behaviours import PlaybackConfig, PlayTrajectory
 from player.behaviours.transition_outcome import ContactMonitor, TransitionOutcome
 from player.logging import McapLogger
 from player.runner import Fault, Runner
+from player.verification.plan_contacts import plan_contacts
 
 
 def play_transition(
     robot: RobotModel,
     column: ColumnGeometry,
-    name: str,
+    name: str | library.Trajectory,
     tray_index: int = 0,
     log_path: str | Path | None = None,
     directory: str | Path = library.DATA_DIR,
+    turned: bool = False,
+    config: PlaybackConfig | None = None,
+    unverified: str = "",
 ) -> TransitionOutcome:
-    """Play library trajectory ``name`` through the manway of ``tray_index`` in MuJoCo.
+    """Play library trajectory ``name`` (or a loaded one) through ``tray_index``'s manway.
+
+    Args:
+        robot: the robot model.
+        column: the column.
+        name: the entry's name in ``directory``, or the trajectory itself.
+        tray_index: the upper tray of the transition.
+        log_path: MCAP log to write, if any.
+        directory: the library.
+        turned: play it in the manway frame turned by pi (the other long side).
+        config: the playback's gains.
+        unverified: why the entry is unverified, if it is (recorded in the log).
 
     Raises:
         library.LibraryError: the trajectory is missing, corrupt or made for another
             robot or column.
         ValueError: ``tray_index`` has no tray below it.
     """
+    config = config or PlaybackConfig()
     if not 0 <= tray_index < column.n_trays - 1:
         raise ValueError(
             f"tray {tray_index}: a transition needs a tray below it (the column has trays "
             f"0..{column.n_trays - 1})"
         )
-    trajectory = library.load(name, column=column, directory=directory)
-    playback = PlayTrajectory(robot, column, trajectory, tray_index)
+    trajectory = (
+        library.load(name, column=column, directory=directory) if isinstance(name, str) else name
+    )
+    playback = PlayTrajectory(robot, column, trajectory, tray_index, config, turned=turned)
+    plan = plan_contacts(robot, column, playback.trajectory)
     log = McapLogger(log_path) if log_path is not None else None
     with MujocoBackend(column, robot) as backend:
         monitor = ContactMonitor(
             playback.trajectory.schedule,
+            plan,
             backend.contact_geoms(),
             start_time=0.0,
             trajectory_start=playback.trajectory.start_time,
@@ -59,13 +78,15 @@ def play_transition(
             robot,
             log=log,
             on_tick=lambda state, _command: monitor.add(
-                state.time, backend.geoms_touching_world(), backend.dt
+                state.time, backend.contacts_with_world(), backend.dt
             ),
         )
         try:
             state = runner.adopt(backend.set_state(*playback.initial_state()))
             monitor.start_time = state.time
-            runner.event(state.time, "transition start", name=name, tray=tray_index)
+            runner.event(state.time, "transition start", name=trajectory.name, tray=tray_index)
+            if unverified:
+                runner.event(state.time, "unverified entry used", text_detail=unverified)
             result = runner.run(playback)
             fault = "" if result.fault is Fault.NONE else result.reason
             runner.event(result.state.time, "transition end", fault=fault)
@@ -74,16 +95,25 @@ def play_transition(
                 log.close()
     final = runner.state
     assert final is not None  # adopted above
-    data = robot.model.createData()
-    pin.framesForwardKinematics(robot.model, data, final.q)
-    feet = [data.oMf[robot.frame_id(f)].translation[2] - FOOT_RADIUS for f in robot.foot_frames]
+    names = plan.names
+    points = contact_points_in_world(robot, final.q, names)
+    errors = {}
+    for c, contact in enumerate(names):
+        tray = int(plan.trays[-1, c])
+        if plan.active[-1, c] and tray >= 0:
+            on_plate = column.is_on_plate(tray, points[c, :2])
+            gap = abs(points[c, 2] - column.trays[tray].height)
+            errors[contact] = gap if on_plate else float("inf")
+    feet = points[[names.index(f) for f in robot.foot_frames], 2]
     return TransitionOutcome(
         final_q=final.q.copy(),
         planned_final_q=playback.trajectory.q[-1].copy(),
         feet_heights=np.array(feet),
+        contact_errors=errors,
         max_torque_ratio=result.max_torque_ratio,
         time_over_torque_limit=result.time_over_torque_limit,
         max_joint_error=playback.max_joint_error,
         unscheduled_contacts=dict(monitor.unscheduled),
+        first_unscheduled=dict(monitor.first_unscheduled),
         fault=fault,
     )

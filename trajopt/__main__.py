@@ -24,7 +24,12 @@ def main(argv: list[str] | None = None) -> int:
     build = commands.add_parser("build", help="solve the transitions and write the library")
     build.add_argument("--only", default=None, help="solve only this trajectory (down, up)")
     build.add_argument("--column", default=str(DEFAULT_COLUMN_FILE), help="column TOML file")
-    build.add_argument("--out", default=None, help="output directory (default: the library)")
+    build.add_argument(
+        "--out",
+        default=None,
+        help="output directory (default: the column's library: library/data for the default "
+        "geometry, library/built/<geometry>/ for another)",
+    )
     build.add_argument(
         "--coarse", action="store_true", help="3/4 of the collocation intervals (for tests)"
     )
@@ -52,7 +57,9 @@ def main(argv: list[str] | None = None) -> int:
     from trajopt.build import build_library, format_table
     from trajopt.pipeline import PipelineConfig
 
-    out = Path(args.out) if args.out else library.DATA_DIR
+    out = Path(args.out) if args.out else library.directory_for(column)
+    out.mkdir(parents=True, exist_ok=True)
+    print(f"writing to {out}", flush=True)
     config = PipelineConfig(resolution=COARSE_RESOLUTION if args.coarse else 1.0)
     tic = time.perf_counter()
     try:

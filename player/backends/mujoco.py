@@ -170,16 +170,17 @@ class MujocoBackend(SimulationBackend):
         self._started = True
         return self.measure()
 
-    def geoms_touching_world(self) -> list[str]:
+    def contacts_with_world(self) -> list[tuple[str, str]]:
         geom_body = self.model.geom_bodyid
-        touching = set()
+        pairs = set()
         for contact in self.data.contact[: self.data.ncon]:
             g1, g2 = int(contact.geom1), int(contact.geom2)
             if geom_body[g1] == 0 and geom_body[g2] != 0:
-                touching.add(g2)
+                pairs.add((g2, g1))
             elif geom_body[g2] == 0 and geom_body[g1] != 0:
-                touching.add(g1)
-        return sorted(self.model.geom(g).name for g in touching)
+                pairs.add((g1, g2))
+        name = self.model.geom
+        return sorted((name(r).name, name(w).name) for r, w in pairs)
 
     def contact_geoms(self) -> dict[str, tuple[str, ...]]:
         return contact_geom_names(self.model)

@@ -23,8 +23,9 @@ class SimulationBackend(Backend):
         """Place the robot at ``q, v`` (pinocchio conventions, world frame) and measure."""
 
     @abc.abstractmethod
-    def geoms_touching_world(self) -> list[str]:
-        """Names of the robot geoms in contact with the world (a plate) now."""
+    def contacts_with_world(self) -> list[tuple[str, str]]:
+        """(robot geom, world geom) names of every contact between the robot and the world
+        now, each pair once."""
 
     @abc.abstractmethod
     def contact_geoms(self) -> dict[str, tuple[str, ...]]:

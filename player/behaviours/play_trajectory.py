@@ -49,6 +49,7 @@ class PlayTrajectory(Behaviour):
         trajectory: the trajectory as loaded (in its manway frame).
         tray_index: the upper tray of the transition.
         config: gains and settling time.
+        turned: play it in the manway frame turned by pi (the other long side).
 
     Attributes:
         trajectory: the trajectory in the world frame.
@@ -65,12 +66,13 @@ class PlayTrajectory(Behaviour):
         trajectory: library.Trajectory,
         tray_index: int,
         config: PlaybackConfig = PlaybackConfig(),
+        turned: bool = False,
     ) -> None:
         super().__init__()
         self.name = trajectory.metadata.name
-        self.tray_index = tray_index
+        self.tray_index, self.turned = tray_index, turned
         self.config = config
-        self.trajectory = library.trajectory_in_world(trajectory, column, tray_index)
+        self.trajectory = library.trajectory_in_world(trajectory, column, tray_index, turned)
         self.sampler = library.TrajectorySampler(self.trajectory)
         self.q_d, self.v_d, self.tau_ff = self.sampler.buffers()
         self.controller = TransitionController(robot, config.gains)

@@ -1,21 +1,32 @@
 """What a played transition did: where the robot ended and what touched the plates.
 
-:class:`ContactMonitor` is fed every tick by a simulation harness with the names of the
-robot geoms touching the world; it books each contact that the trajectory's schedule does
-not plan at that time (a foot or the wheel is planned while its contact is active, with
-``allowance`` either side of each touch-down and lift-off).
+:class:`ContactMonitor` is fed every tick by a simulation harness with the (robot geom,
+world geom) pairs in contact; it books each contact the plan does not schedule at that
+time: a geom that makes no library contact, or a foot or wheel geom touching anything but
+the tray it is planned on in a phase whose window (``allowance`` either side of its
+touch-down and lift-off) holds the time.
 """
 
 from __future__ import annotations
 
+import math
+import re
 from dataclasses import dataclass, field
 
 import numpy as np
 
 import library
 from models.robot_model import base_roll_pitch
+from player.verification.plan_contacts import NO_TRAY, PlanContacts
 
 CONTACT_ALLOWANCE = 0.05  # [s] a scheduled contact geom may touch this early or late
+_TRAY_OF_GEOM = re.compile(r"tray(\d+)_")
+
+
+def tray_of_world_geom(name: str) -> int:
+    """The tray a world geom belongs to (``tray1_plate2`` -> 1), or ``NO_TRAY``."""
+    match = _TRAY_OF_GEOM.match(name)
+    return int(match.group(1)) if match else NO_TRAY
 
 
 @dataclass
@@ -24,51 +35,57 @@ class ContactMonitor:
 
     Args:
         schedule: the trajectory's contact schedule.
+        plan: the plan's contacts (the tray each contact is planned on, per phase).
         geoms_of_contact: library contact name -> the robot geoms that make it.
         start_time: [s] robot time at which the trajectory's first knot is played.
         trajectory_start: [s] the trajectory's own first time.
         allowance: [s] slack around scheduled touch-downs and lift-offs.
 
     Attributes:
-        unscheduled: geom name -> [s] total time it touched the world unplanned.
-        first_unscheduled: geom name -> [s] trajectory time of its first such contact.
+        unscheduled: robot geom -> [s] total time it touched the world unplanned.
+        first_unscheduled: robot geom -> (trajectory time [s], world geom) of the first.
     """
 
     schedule: library.ContactSchedule
+    plan: PlanContacts
     geoms_of_contact: dict[str, tuple[str, ...]]
     start_time: float
     trajectory_start: float
     allowance: float = CONTACT_ALLOWANCE
     unscheduled: dict[str, float] = field(default_factory=dict)
-    first_unscheduled: dict[str, float] = field(default_factory=dict)
+    first_unscheduled: dict[str, tuple[float, str]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        self._contact_of_geom = {g: c for c, gs in self.geoms_of_contact.items() for g in gs}
-        # Per contact, the [start, end] intervals it is scheduled, widened by the allowance.
-        self._windows: dict[str, list[tuple[float, float]]] = {}
-        for phase in self.schedule.phases:
-            for name in phase.active:
-                self._windows.setdefault(name, []).append(
-                    (phase.start - self.allowance, phase.end + self.allowance)
-                )
+        index = {name: c for c, name in enumerate(self.plan.names)}
+        self._contact_of_geom = {
+            g: index[c] for c, gs in self.geoms_of_contact.items() for g in gs if c in index
+        }
+        times = self.schedule.times()
+        self._windows = times + np.array([-self.allowance, self.allowance])
 
-    def planned(self, geom: str, t: float) -> bool:
-        """Whether ``geom`` may touch the world at trajectory time ``t`` [s]."""
+    def planned(self, geom: str, world_geom: str, t: float) -> bool:
+        """Whether ``geom`` may touch ``world_geom`` at trajectory time ``t`` [s]."""
         contact = self._contact_of_geom.get(geom)
         if contact is None:
             return False
-        return any(lo <= t <= hi for lo, hi in self._windows.get(contact, ()))
+        tray = tray_of_world_geom(world_geom)
+        for p, (lo, hi) in enumerate(self._windows):
+            if lo <= t <= hi and self.plan.phase_trays[p, contact] == tray != NO_TRAY:
+                return True
+        return False
 
-    def add(self, time: float, touching: list[str], dt: float) -> None:
-        """Book the geoms ``touching`` the world at robot ``time`` [s] for one period ``dt``."""
-        t = min(
-            self.trajectory_start + time - self.start_time,
-            self.schedule.phases[-1].end if self.schedule.phases else np.inf,
-        )
-        for geom in touching:
-            if not self.planned(geom, t):
-                self.unscheduled[geom] = self.unscheduled.get(geom, 0.0) + dt
-                self.first_unscheduled.setdefault(geom, t - self.trajectory_start)
+    def add(self, time: float, contacts: list[tuple[str, str]], dt: float) -> None:
+        """Book the (robot geom, world geom) ``contacts`` at robot ``time`` [s] for ``dt``."""
+        # After the end the last knot is held: its phase's contacts stay scheduled.
+        end = self._windows[-1, 1] - self.allowance if len(self._windows) else math.inf
+        t = min(self.trajectory_start + time - self.start_time, end)
+        booked = set()
+        for geom, world_geom in contacts:
+            if geom in booked or self.planned(geom, world_geom, t):
+                continue
+            booked.add(geom)
+            self.unscheduled[geom] = self.unscheduled.get(geom, 0.0) + dt
+            self.first_unscheduled.setdefault(geom, (t - self.trajectory_start, world_geom))
 
 
 @dataclass(frozen=True, slots=True)
@@ -79,20 +96,26 @@ class TransitionOutcome:
         final_q: (nq,) [m, -, rad] the state at the end, world frame.
         planned_final_q: (nq,) the trajectory's last knot, world frame.
         feet_heights: (4,) [m] world z of the foot spheres' lowest points at the end.
+        contact_errors: library contact name -> [m] distance of its measured contact point
+            from its planned plate at the end (height off the plate top; inf if off the
+            plate's solid part), for the contacts the plan has active at its end.
         max_torque_ratio: [-] largest |demanded tau| / tau_max before clipping.
         time_over_torque_limit: [s] total time a demanded torque exceeded its limit.
         max_joint_error: [rad or m] largest |q_d - q| of an actuated joint.
-        unscheduled_contacts: geom -> [s] time it touched a plate without being planned.
+        unscheduled_contacts: robot geom -> [s] time it touched the world unplanned.
+        first_unscheduled: robot geom -> (trajectory time [s], world geom) of the first.
         fault: the error that stopped the playback, or ``""``.
     """
 
     final_q: np.ndarray
     planned_final_q: np.ndarray
     feet_heights: np.ndarray
+    contact_errors: dict[str, float]
     max_torque_ratio: float
     time_over_torque_limit: float
     max_joint_error: float
     unscheduled_contacts: dict[str, float]
+    first_unscheduled: dict[str, tuple[float, str]]
     fault: str = ""
 
     @property

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import pytest
@@ -23,11 +24,24 @@ def test_a_tray_without_a_tray_below_is_refused(capsys: pytest.CaptureFixture[st
     assert "tray: 2: a transition needs a tray below it" in capsys.readouterr().err
 
 
+def test_an_entry_without_a_passing_verdict_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    shutil.copy(library.DATA_DIR / "up.npz", tmp_path / "up.npz")
+    assert main(["transition", "up", "--library", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "error: up at tray 0: never verified" in err
+    assert f"python -m player verify --library {tmp_path} --only up" in err
+
+
 @pytest.mark.slow
-def test_up_is_played_and_logged(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_up_is_played_unverified_when_allowed_and_logged(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     log = tmp_path / "up.mcap"
-    assert main(["transition", "up", "--log", str(log)]) == 0
-    assert "trunk touched a plate: no" in capsys.readouterr().out
+    assert main(["transition", "up", "--log", str(log), "--allow-unverified"]) == 0
+    out = capsys.readouterr().out
+    assert "trunk touched a plate: no" in out and "UNVERIFIED" in out
     records = read_log(log)
     states = records["/state"]
     planned = library.load("up")
@@ -36,3 +50,4 @@ def test_up_is_played_and_logged(tmp_path: Path, capsys: pytest.CaptureFixture[s
     assert len(states) >= 0.99 * 100.0 * duration  # at the logger's 100 Hz
     events = [e.get("text") for e in records["/event"]]
     assert events[0] == "transition start" and events[-1] == "transition end"
+    assert "unverified entry used" in events

@@ -98,7 +98,8 @@ def test_ctrl_c_ends_the_stage_processes_within_a_second(
 ) -> None:
     """``python -m trajopt build --coarse --only down`` as a subprocess, interrupted by a
     SIGINT to its process group (what Ctrl-C sends) once its stage children run: every
-    child is gone within 1 s, the build says so, exits with 130 and writes nothing.
+    stage child is gone within 1 s, the build says so, exits with 130 (within 10 s) and
+    writes nothing, and no other child outlives it by more than 1 s.
 
     Measured: the children ended 0.00-0.27 s after the signal (multiprocessing's resource
     tracker last, as the parent exits); the cases took 15 and 38 s on the shared 2-core
@@ -138,13 +139,19 @@ def test_ctrl_c_ends_the_stage_processes_within_a_second(
 
         os.killpg(build.pid, signal.SIGINT)
         signalled = time.monotonic()
-        while time.monotonic() - signalled < 1.0 and any(
-            _running(p, s) for p, s in children.items()
-        ):
+        staged = {p: s for p, s in children.items() if p in stages}
+        while time.monotonic() - signalled < 1.0 and any(_running(p, s) for p, s in staged.items()):
+            time.sleep(0.01)
+        left = {p: _command_line(p) for p, s in staged.items() if _running(p, s)}
+        assert not left, f"stage children still running 1 s after the SIGINT: {left}"
+        assert build.wait(timeout=10.0) == 130
+        # multiprocessing's resource tracker ends with the parent (which, inside CasADi's
+        # C++ at the signal, may take a few seconds more under load).
+        exited = time.monotonic()
+        while time.monotonic() - exited < 1.0 and any(_running(p, s) for p, s in children.items()):
             time.sleep(0.01)
         left = {p: _command_line(p) for p, s in children.items() if _running(p, s)}
-        assert not left, f"still running 1 s after the SIGINT: {left}"
-        assert build.wait(timeout=10.0) == 130
+        assert not left, f"still running 1 s after the build exited: {left}"
     finally:
         if build.poll() is None:
             os.killpg(build.pid, signal.SIGKILL)

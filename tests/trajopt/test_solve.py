@@ -9,6 +9,14 @@ import pytest
 from trajopt.solve import interrupt_reraised
 
 
+@pytest.fixture(autouse=True)
+def default_sigint_handler():
+    """Python's own Ctrl-C handler, as in a terminal (pytest-xdist's workers replace it)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
 def test_a_swallowed_ctrl_c_is_raised_after_the_block() -> None:
     """CasADi catches the KeyboardInterrupt of a Ctrl-C between IPOPT iterations and
     returns a failed solve; the block re-raises it once the solver returns."""
