@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from models.robot_model import RobotModel
-from player.backends.base import Backend
+from player.backends.base import DAMP_TIME, Backend
 from player.backends.state_source import StateSource, TrueStateSource
 from player.behaviours.base import Behaviour, Event, LogSink, Status
 from player.behaviours.hold import Hold
@@ -43,7 +43,7 @@ class RunnerConfig:
     """Fault handling of the loop."""
 
     hold_time: float = 1.0  # [s] joint impedance hold after a controller/behaviour failure
-    damp_time: float = 1.0  # [s] joint damping after a sensor, link or estimator fault
+    damp_time: float = DAMP_TIME  # [s] joint damping after a sensor, link or estimator fault
 
 
 class Fault(enum.Enum):

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from player.backends.base import DAMPING, Backend, check_finite, check_state
+from player.backends.base import DAMP_TIME, DAMPING, Backend, check_finite, check_state
 from player.backends.camera import DepthCamera
 from player.backends.mock import MockBackend
 from player.backends.simulation import SimulationBackend
@@ -23,6 +23,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "DAMPING",
+    "DAMP_TIME",
     "Backend",
     "DepthCamera",
     "MockBackend",

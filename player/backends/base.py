@@ -26,6 +26,7 @@ from player.exceptions import SensorError
 from player.messages import Measurement, MotorCommand
 
 DAMPING = 1.0  # [N m s / rad or N s / m] per-joint gain of the safe damping command
+DAMP_TIME = 1.0  # [s] how long the joints are damped after a fault or an operator's stop
 
 
 class Backend(abc.ABC):

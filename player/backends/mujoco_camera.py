@@ -30,6 +30,7 @@ class MujocoDepthCamera(DepthCamera):
     def __init__(
         self, robot: RobotModel, model: mujoco.MjModel, data: mujoco.MjData, seed: int = 0
     ) -> None:
+        self.robot = robot
         self._model, self._data, self._seed = model, data, seed
         self._camera = robot.camera_frame
         camera_id = model.camera(self._camera).id

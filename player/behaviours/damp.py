@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from player.backends.base import DAMPING
+from player.backends.base import DAMP_TIME, DAMPING
 from player.behaviours.base import Behaviour, Status
 from player.messages import MotorCommand, RobotState
 
@@ -20,7 +20,7 @@ class DampConfig:
     """Damping gain and length."""
 
     damping: float = DAMPING  # [N m s / rad or N s / m] every joint
-    duration: float = 1.0  # [s] done after this long
+    duration: float = DAMP_TIME  # [s] done after this long
 
 
 class Damp(Behaviour):

@@ -24,7 +24,6 @@ from player.perception import (
     ManwayAccumulator,
     ManwayDetector,
     ManwayResult,
-    transform_camera_to_world,
 )
 
 
@@ -82,6 +81,6 @@ class ManwaySearch:
             return None
         self._next_time = state.time + self.config.period
         depth = camera.latest_image()
-        pose = transform_camera_to_world(self.robot, state.q)
+        pose = camera.transform_camera_to_world(state.q)
         self.images += 1
         return self.accumulator.add(self.detector.detect(depth, pose, timestamp=state.time))
