@@ -72,8 +72,12 @@ class MujocoBackend(SimulationBackend):
         # A slice writes ctrl without fancy indexing when the actuators are in joint order.
         self._ctrl: slice | np.ndarray = slice(ids[0], ids[-1] + 1) if consecutive else ids
         joints = [self.model.joint(n).id for n in names]
-        self._qpos = np.array([self.model.jnt_qposadr[j] for j in joints])
-        self._dof = np.array([self.model.jnt_dofadr[j] for j in joints])
+        self._qpos = _as_slice(np.array([self.model.jnt_qposadr[j] for j in joints]))
+        self._dof = _as_slice(np.array([self.model.jnt_dofadr[j] for j in joints]))
+        # The motors' entries of the pinocchio q and v (views when consecutive).
+        self._act_q = _as_slice(np.array([robot.joint_q_index(n) for n in names]))
+        self._act_v = _as_slice(np.asarray(robot.actuated_v_indices))
+        self._shape = (len(names),)
         self.tau_max = robot.tau_max
         self._tau_min = -self.tau_max
         n_act = len(names)
@@ -99,10 +103,21 @@ class MujocoBackend(SimulationBackend):
     def step(self, command: MotorCommand) -> Measurement:
         if not self._started:
             raise BackendError("MujocoBackend.step called before reset")
-        self._check(command)
+        shape = self._shape
+        if not (
+            command.q.shape == shape
+            and command.dq.shape == shape
+            and command.kp.shape == shape
+            and command.kd.shape == shape
+            and command.tau.shape == shape
+        ):
+            self._check(command)  # names the bad field
         data, tau = self.data, self._tau
         for _ in range(self.config.substeps):
             command.demanded_torque(data.qpos[self._qpos], data.qvel[self._dof], tau, self._scratch)
+            # NaN or inf in any field of the command makes the demanded torque non-finite.
+            if not math.isfinite(float(tau.sum())):
+                self._check(command)
             np.minimum(np.maximum(tau, self._tau_min, out=tau), self.tau_max, out=tau)
             data.ctrl[self._ctrl] = tau
             mujoco.mj_step(self.model, data)
@@ -142,24 +157,19 @@ class MujocoBackend(SimulationBackend):
     def measure(self) -> Measurement:
         """What the robot's sensors read now, with the exact state beside it."""
         data = self.data
-        truth = self.true_state()
-        measurement = Measurement(
+        truth = self.true_state()  # checked: q and v finite
+        q, v, sensors = truth.q, truth.v, data.sensordata
+        if not math.isfinite(float(sensors.sum())):
+            check_finite(("sensordata", sensors))
+        return Measurement(
             time=truth.time,
-            joint_position=data.qpos[self._qpos],
-            joint_velocity=data.qvel[self._dof],
+            joint_position=q[self._act_q],
+            joint_velocity=v[self._act_v],
             joint_torque=data.actuator_force[self.actuator_ids],
-            imu=ImuReading(
-                truth.q[3:7].copy(), truth.v[3:6].copy(), data.sensordata[self._accelerometer]
-            ),
-            foot_force=data.sensordata[self._feet],
+            imu=ImuReading(q[3:7], v[3:6], sensors[self._accelerometer].copy()),
+            foot_force=sensors[self._feet],
             true_state=truth,
         )
-        check_finite(
-            ("joint_position", measurement.joint_position),
-            ("joint_velocity", measurement.joint_velocity),
-            ("imu", data.sensordata),
-        )
-        return measurement
 
     # ---------------------------------------------------------------- simulation only
     def set_state(self, q: np.ndarray, v: np.ndarray) -> Measurement:
@@ -193,3 +203,10 @@ class MujocoBackend(SimulationBackend):
             if pair in ((body_id, 0), (0, body_id)):
                 return True
         return False
+
+
+def _as_slice(indices: np.ndarray) -> slice | np.ndarray:
+    """A slice for consecutive indices (a view, no copy), else the index array."""
+    if indices.size and np.all(np.diff(indices) == 1):
+        return slice(int(indices[0]), int(indices[-1]) + 1)
+    return indices
