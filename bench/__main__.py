@@ -39,6 +39,13 @@ def main(argv: list[str] | None = None) -> int:
             raise RuntimeError(f"{name} reuses figure names {sorted(clash)}")
         results.update(figures)
         print(f"[bench] {name} done in {time.perf_counter() - start:.1f} s", flush=True)
+    if "trajopt_library_total" in results and "library_verify_time" in results:
+        results["make_library_total"] = {
+            "value": results["trajopt_library_total"]["value"]
+            + results["library_verify_time"]["value"],
+            "unit": "s",
+            "note": "make library: the build plus verify, both measured in this run",
+        }
     width = max((len(k) for k in results), default=10)
     print(f"\n{'figure':<{width}}  {'value':>12}  unit      note")
     for key, figure in results.items():
