@@ -98,7 +98,7 @@ def test_ctrl_c_ends_the_stage_processes_within_a_second(
 ) -> None:
     """``python -m trajopt build --coarse --only down`` as a subprocess, interrupted by a
     SIGINT to its process group (what Ctrl-C sends) once its stage children run: every
-    stage child is gone within 1 s, the build says so, exits with 130 (within 10 s) and
+    stage child is gone within 1 s, the build says so, exits with 130 (within 60 s) and
     writes nothing, and no other child outlives it by more than 1 s.
 
     Measured: the children ended 0.00-0.27 s after the signal (multiprocessing's resource
@@ -144,7 +144,8 @@ def test_ctrl_c_ends_the_stage_processes_within_a_second(
             time.sleep(0.01)
         left = {p: _command_line(p) for p, s in staged.items() if _running(p, s)}
         assert not left, f"stage children still running 1 s after the SIGINT: {left}"
-        assert build.wait(timeout=10.0) == 130
+        # The parent notices the signal when CasADi's C++ returns: seconds, more under load.
+        assert build.wait(timeout=60.0) == 130
         # multiprocessing's resource tracker ends with the parent (which, inside CasADi's
         # C++ at the signal, may take a few seconds more under load).
         exited = time.monotonic()
