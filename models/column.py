@@ -127,14 +127,16 @@ class ColumnGeometry:
         p = np.asarray(xy, dtype=float) - np.asarray(self.center)
         if np.hypot(*p) > self.tray_radius - margin:
             return False
+        return self.distance_outside_manway(index, xy) >= margin
+
+    def distance_outside_manway(self, index: int, xy: np.ndarray) -> float:
+        """[m] how far world point ``xy`` lies outside tray ``index``'s manway rectangle,
+        along its long or short axis, whichever is larger (negative inside the hole)."""
         manway = self.trays[index].manway
         c, s = math.cos(manway.yaw), math.sin(manway.yaw)
-        d = p - np.asarray(manway.center_in_tray)
+        d = np.asarray(xy, dtype=float) - self.manway_center_in_world(index)[:2]
         along, across = c * d[0] + s * d[1], -s * d[0] + c * d[1]
-        inside_hole = abs(along) < manway.length / 2 + margin and abs(across) < (
-            manway.width / 2 + margin
-        )
-        return not inside_hole
+        return max(abs(along) - manway.length / 2, abs(across) - manway.width / 2)
 
     def transition_geometry(self) -> dict[str, float]:
         """The numbers a tray-to-tray transition depends on [m], for stamping trajectories.

@@ -29,6 +29,7 @@ from player.backends.base import DAMPING, check_finite, check_state
 from player.backends.mujoco_camera import MujocoDepthCamera
 from player.backends.simulation import SimulationBackend
 from player.exceptions import BackendError
+from player.indexing import as_slice
 from player.messages import ImuReading, Measurement, MotorCommand, RobotState
 
 
@@ -72,11 +73,11 @@ class MujocoBackend(SimulationBackend):
         # A slice writes ctrl without fancy indexing when the actuators are in joint order.
         self._ctrl: slice | np.ndarray = slice(ids[0], ids[-1] + 1) if consecutive else ids
         joints = [self.model.joint(n).id for n in names]
-        self._qpos = _as_slice(np.array([self.model.jnt_qposadr[j] for j in joints]))
-        self._dof = _as_slice(np.array([self.model.jnt_dofadr[j] for j in joints]))
+        self._qpos = as_slice(np.array([self.model.jnt_qposadr[j] for j in joints]))
+        self._dof = as_slice(np.array([self.model.jnt_dofadr[j] for j in joints]))
         # The motors' entries of the pinocchio q and v (views when consecutive).
-        self._act_q = _as_slice(np.array([robot.joint_q_index(n) for n in names]))
-        self._act_v = _as_slice(np.asarray(robot.actuated_v_indices))
+        self._act_q = as_slice(np.array([robot.joint_q_index(n) for n in names]))
+        self._act_v = as_slice(np.asarray(robot.actuated_v_indices))
         self._shape = (len(names),)
         self.tau_max = robot.tau_max
         self._tau_min = -self.tau_max
@@ -203,10 +204,3 @@ class MujocoBackend(SimulationBackend):
             if pair in ((body_id, 0), (0, body_id)):
                 return True
         return False
-
-
-def _as_slice(indices: np.ndarray) -> slice | np.ndarray:
-    """A slice for consecutive indices (a view, no copy), else the index array."""
-    if indices.size and np.all(np.diff(indices) == 1):
-        return slice(int(indices[0]), int(indices[-1]) + 1)
-    return indices

@@ -37,6 +37,7 @@ from models import robot_description as rd
 from models.robot_model import ARM_FOLDED, RobotModel
 from player.control.leg_kinematics import LegKinematics
 from player.control.reference import WholeBodyReference
+from player.indexing import as_slice
 
 _LEG_JOINTS = ("hip", "thigh", "calf")
 
@@ -79,7 +80,7 @@ class InverseKinematics:
                 for part in _LEG_JOINTS
             ]
         )
-        self.leg_q, self.leg_v = _as_slice(leg_q), _as_slice(leg_v)
+        self.leg_q, self.leg_v = as_slice(leg_q), as_slice(leg_v)
         self.arm_q = np.array([robot.joint_q_index(n) for n in ARM_FOLDED])
         self.arm_folded = np.array(list(ARM_FOLDED.values()))
         self.passive_q = np.array(
@@ -240,10 +241,3 @@ def _damped_pseudo_inverse(
             a02 * j3[0] + a12 * j3[1] + a22 * j3[2],
         ),
     )
-
-
-def _as_slice(indices: np.ndarray) -> slice | np.ndarray:
-    """A slice for consecutive indices (a view, no copy), else the index array."""
-    if indices.size and np.all(np.diff(indices) == 1):
-        return slice(int(indices[0]), int(indices[-1]) + 1)
-    return indices

@@ -32,6 +32,7 @@ from player.control.inverse_kinematics import InverseKinematics, InverseKinemati
 from player.control.joint_gains import JointGains
 from player.control.joint_integrator import JointIntegrator, JointIntegratorConfig
 from player.control.reference import WholeBodyReference
+from player.indexing import as_slice
 from player.messages import MotorCommand, RobotState
 
 PARTS = ("ik", "terms", "build", "solve", "impedance")  # names of ``timings`` entries
@@ -91,8 +92,8 @@ class WholeBodyController:
         self.qp = InverseDynamicsQP(robot, self.friction, cfg.qp)
         n_act = len(robot.actuated_joint_names)
         self.integrator = JointIntegrator(n_act, self.dt, cfg.integrator)
-        self.act_v = _as_slice(np.asarray(robot.actuated_v_indices))
-        self.act_q = _as_slice(
+        self.act_v = as_slice(np.asarray(robot.actuated_v_indices))
+        self.act_q = as_slice(
             np.array([robot.joint_q_index(n) for n in robot.actuated_joint_names])
         )
         self.tau_max = robot.tau_max
@@ -174,10 +175,3 @@ class WholeBodyController:
         timings[3] = after_solve - after_build
         timings[4] = end - after_solve
         return command
-
-
-def _as_slice(indices: np.ndarray) -> slice | np.ndarray:
-    """A slice for consecutive indices (a view, no copy), else the index array."""
-    if indices.size and np.all(np.diff(indices) == 1):
-        return slice(int(indices[0]), int(indices[-1]) + 1)
-    return indices

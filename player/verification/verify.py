@@ -10,12 +10,14 @@ configuration and the geometry met. Progress goes to ``on_result``.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import library
 from library import verdicts
+from library.index import resolve
 from models.column import ColumnGeometry
 from models.robot_model import RobotModel
 from player.behaviours import PlaybackConfig
@@ -81,10 +83,6 @@ def verify_library(
     on_result: Callable[[VerifyResult], None] | None = None,
 ) -> list[VerifyResult]:
     """Verify the entries of ``directory`` (or those named in ``only``) on ``column``."""
-    import time
-
-    from library.index import resolve
-
     criteria, config = criteria or VerifyCriteria(), config or PlaybackConfig()
     names = list(only) if only else list(library.available(directory))
     results = []
@@ -116,6 +114,4 @@ def verify_library(
 def _with(
     verdict: verdicts.Verdict, passed: bool, failed: list[str], measured: dict[str, float]
 ) -> verdicts.Verdict:
-    from dataclasses import replace
-
     return replace(verdict, passed=passed, failed=failed, measured=measured)

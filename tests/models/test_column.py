@@ -1,5 +1,6 @@
 """Column geometry: SI values, validation errors that name the field and the file."""
 
+import math
 import textwrap
 
 import numpy as np
@@ -117,3 +118,15 @@ def test_missing_and_corrupt_files(tmp_path):
         load_column(write(tmp_path, "tray_radius = = 3"))
     with pytest.raises(ColumnConfigError, match="trays"):
         load_column(write(tmp_path, 'tray_radius = "35 in"'))
+
+
+def test_distance_outside_the_manway_is_signed_and_agrees_with_is_on_plate():
+    column = default_column()
+    manway = column.trays[0].manway
+    center = column.manway_center_in_world(0)[:2]
+    assert column.distance_outside_manway(0, center) == pytest.approx(-manway.width / 2)
+    across = np.array([-math.sin(manway.yaw), math.cos(manway.yaw)])
+    point = center + across * (manway.width / 2 + 0.07)
+    assert column.distance_outside_manway(0, point) == pytest.approx(0.07)
+    assert column.is_on_plate(0, point, margin=0.06)
+    assert not column.is_on_plate(0, point, margin=0.08)

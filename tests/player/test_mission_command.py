@@ -7,7 +7,6 @@ geometry, not on the filter's own point or the perceived corners.
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
@@ -76,17 +75,8 @@ def test_the_landed_footholds_stay_outside_the_true_manway_box_plus_the_buffer(m
     buffer = FootstepPlannerConfig().manway_buffer
     landed = [np.array(r["position"][:2]) for r in records[topics.LANDED]]
     assert len(landed) > 20
-    worst = min(_box_distance(column, xy) for xy in landed)
+    worst = min(column.distance_outside_manway(0, xy) for xy in landed)
     assert worst >= buffer - 0.015, worst  # within the 1.5 cm landing error of the plan
-
-
-def _box_distance(column, xy: np.ndarray) -> float:
-    """[m] how far ``xy`` lies outside tray 0's manway box (negative inside)."""
-    manway = column.trays[0].manway
-    offset = xy - column.manway_center_in_world(0)[:2]
-    c, s = math.cos(manway.yaw), math.sin(manway.yaw)
-    u, w = c * offset[0] + s * offset[1], -s * offset[0] + c * offset[1]
-    return max(abs(u) - manway.length / 2, abs(w) - manway.width / 2)
 
 
 def test_a_waypoint_out_of_time_fails_the_command(tmp_path: Path, capsys) -> None:

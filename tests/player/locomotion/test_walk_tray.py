@@ -39,12 +39,7 @@ def rotated_column():
 def _outside_box_and_on_plate(column, xy) -> float:
     """[m] how far ``xy`` (world) is outside the manway box of tray 0 and inside its plate's
     rim; negative when inside the box or beyond the rim."""
-    tray = column.trays[0]
-    manway = tray.manway
-    offset = np.asarray(xy) - (np.asarray(column.center) + np.asarray(manway.center_in_tray))
-    c, s = math.cos(manway.yaw), math.sin(manway.yaw)
-    u, w = c * offset[0] + s * offset[1], -s * offset[0] + c * offset[1]
-    outside = max(abs(u) - manway.length / 2, abs(w) - manway.width / 2)
+    outside = column.distance_outside_manway(0, xy)
     inside_rim = column.tray_radius - float(np.linalg.norm(np.asarray(xy) - column.center))
     return min(outside, inside_rim)
 
