@@ -30,8 +30,13 @@ acceleration may jump when a contact is made or broken). At each knot of phase p
   tracking error (docs/trajopt-tuning.md);
 * balance: the CoM's ground projection ``com_margin`` inside every edge of the support
   polygon of the phase's contacts (counter-clockwise, :data:`POLYGON_ORDER`);
+* an approach phase (:class:`trajopt.schedule.Phase`, ``approach``): the contact it
+  brings to its plate is ``approach_height`` above it at the phase's far knot (its first
+  knot before a touch-down, its last after a lift-off); ``swing_lift`` then applies one
+  knot farther out, beyond the approach phase;
 * every collision sphere clear of the plates (:mod:`trajopt.scene`), except a contact's
-  own sphere from the plate it touches while it touches, at the knots and at
+  own sphere from the plate it touches while it touches or approaches it (at every knot
+  of its approach phase, so inside that phase's intervals too), at the knots and at
   ``collision_checks`` evenly spaced points inside each interval as the player
   interpolates it (positions and joints linear, the quaternion normalised-linear, which
   is the player's slerp at the midpoint and close to it elsewhere): with the near and
@@ -64,7 +69,7 @@ from trajopt.collocation_config import CollocationConfig
 from trajopt.exceptions import ScheduleError
 from trajopt.knot_functions import CONTACTS, KnotFunctions
 from trajopt.scene import PLATE_SOLIDS, SOLID_OF_SURFACE, ManwayScene
-from trajopt.schedule import Phase
+from trajopt.schedule import Phase, approached_contacts
 
 Check = tuple[int, int]  # (knot j, k): k = 0 the knot j itself, k >= 1 inside (j, j + 1)
 
@@ -143,14 +148,18 @@ class TransitionProblem:
 
 def _knot_contacts(phases: tuple[Phase, ...]) -> list[set[tuple[str, str]]]:
     """Per global knot, the (contact, plate) pairs touching there (union over the phases
-    sharing it)."""
+    sharing it), and those an approach phase brings to their plate at each of its knots
+    (:func:`trajopt.schedule.approached_contacts`): the pairs exempt from the clearance
+    rows."""
     touching: list[set[tuple[str, str]]] = [
         set() for _ in range(sum(p.n_intervals for p in phases) + 1)
     ]
     start = 0
-    for phase in phases:
+    for p, phase in enumerate(phases):
+        approaching = {(c, plate) for c, plate, _ in approached_contacts(phases, p)}
         for k in range(phase.n_intervals + 1):
             touching[start + k] |= {(c, phase.surface_of(c)) for c in phase.active}
+            touching[start + k] |= approaching
         start += phase.n_intervals
     return touching
 
@@ -307,6 +316,11 @@ def build_transition_problem(
                 ci = CONTACTS.index(c)
                 height = 0 if plate == "upper" else -spacing
                 opti.subject_to(P[2, ci] >= height + cfg.swing_lift)
+            for c, plate, far_knot in approached_contacts(phases, p):
+                if k == far_knot:
+                    ci = CONTACTS.index(c)
+                    height = 0 if plate == "upper" else -spacing
+                    opti.subject_to(P[2, ci] == height + cfg.approach_height)
             _balance(opti, knots, phase, P, qj, cfg.com_margin)
             e = TAU[:, k]
             w = 0.5 if k in (0, n) else 1.0
@@ -361,20 +375,39 @@ def _swinging_near_plate(phases: tuple[Phase, ...], p: int, k: int) -> list[tupl
     """(contact, plate) for contacts that left that plate one knot ago or land on it next.
 
     They must be ``swing_lift`` above that plate there, so that the straight line to the
-    contact knot (how the player interpolates) does not cut through the plate's edge.
+    contact knot (how the player interpolates) does not cut through the plate's edge. A
+    contact with an approach phase lands (or left) at that phase's far knot instead,
+    ``approach_height`` above the plate: the rule applies one knot before it (or after),
+    and never inside the approach phase itself.
     """
     phase, n = phases[p], phases[p].n_intervals
-    out = []
-    if n < 2:
+    out: list[tuple[str, str]] = []
+    if n < 2 or phase.approach:
         return out
-    for c in CONTACTS:
-        if c in phase.active:
-            continue
-        if k == 1 and p > 0 and c in phases[p - 1].active:
-            out.append((c, phases[p - 1].surface_of(c)))
-        if k == n - 1 and p + 1 < len(phases) and c in phases[p + 1].active:
-            out.append((c, phases[p + 1].surface_of(c)))
+    if k == 1 and p > 0:
+        out += _landing(phases, p - 1, p, lifted=True)
+    if k == n - 1 and p + 1 < len(phases):
+        out += _landing(phases, p + 1, p, lifted=False)
     return out
+
+
+def _landing(phases: tuple[Phase, ...], q: int, p: int, lifted: bool) -> list[tuple[str, str]]:
+    """(contact, plate) of the contacts that phase ``p``'s neighbour ``q`` has on a plate
+    and ``p`` has not (through ``q``'s approach if ``q`` is an approach phase): lifted
+    off at ``p``'s start (``lifted``) or landing at its end."""
+    if phases[q].approach:  # its far knot next to p: its last if before p, its first if after
+        far_knot = phases[q].n_intervals if lifted else 0
+        return [
+            (c, plate)
+            for c, plate, knot in approached_contacts(phases, q)
+            if knot == far_knot and c not in phases[p].active
+        ]
+    neighbour, phase = phases[q], phases[p]
+    return [
+        (c, neighbour.surface_of(c))
+        for c in CONTACTS
+        if c in neighbour.active and c not in phase.active
+    ]
 
 
 def _continues(phases: tuple[Phase, ...], p: int, contact: str) -> bool:

@@ -35,7 +35,13 @@ class CollocationConfig:
         weight_posture: [-] weight of the final legs' distance to the nominal stance [rad^-2].
         weight_duration: [1/s] weight of the total duration.
         swing_lift: [m] height above its plate of a contact one knot after lift-off and
-            one knot before touch-down.
+            one knot before touch-down (for a contact with an approach phase: one knot
+            before the approach phase starts, or after a departure ends).
+        approach_height: [m] height above its plate of a contact at the far knot of its
+            approach phase (:class:`trajopt.schedule.Phase`): the wheel is this high at the
+            approach's first knot and touches down one short interval later. 6 mm made
+            the replayed wheel touch on time; 10 mm made a foot of *up* touch a plate
+            (``docs/trajopt-tuning.md``).
         ready_feet_spacing: [m] with a free ("ready") start pose, each front foot at least
             this far ahead of the rear foot on its side.
     """
@@ -61,6 +67,7 @@ class CollocationConfig:
     weight_duration: float = 0.01
     ready_feet_spacing: float = 0.2
     swing_lift: float = 0.03
+    approach_height: float = 0.006
 
     def __post_init__(self) -> None:
         if self.cover not in ("fine", "rough"):

@@ -4,6 +4,10 @@ Resampling works phase by phase in normalised phase time ``s = k / N_p``: config
 are interpolated on the manifold, ``q(s) = q_a \\oplus \\frac{s - s_a}{s_b - s_a}
 (q_b \\ominus q_a)``, torques and forces linearly; velocities are interpolated when the
 source has them, otherwise they are the finite differences of the interpolated q.
+
+The source may lack the target's approach phases (:class:`trajopt.schedule.Phase`, as the
+keyframes do): each is inserted, held at the pose where it ends or starts, with the
+torques and forces of the phase before it, before resampling.
 """
 
 from __future__ import annotations
@@ -50,7 +54,9 @@ def resample(
     target_phases: tuple[Phase, ...],
     has_velocity: bool = True,
 ) -> TransitionGuess:
-    """``source`` (on ``source_phases``) on the resolution of ``target_phases``."""
+    """``source`` (on ``source_phases``) on the resolution of ``target_phases``; the
+    target's approach phases that ``source_phases`` lacks are held (module docstring)."""
+    source_phases, source = with_held_approaches(source_phases, source, target_phases)
     q_out, v_out, acc, tau, forces = [], [], [], [], []
     start = 0
     for p, (src, dst) in enumerate(zip(source_phases, target_phases, strict=True)):
@@ -89,6 +95,61 @@ def resample(
     return TransitionGuess(
         np.concatenate(q_out), v_all, tuple(acc), tuple(tau), tuple(forces), source.durations.copy()
     )
+
+
+def with_held_approaches(
+    source_phases: tuple[Phase, ...], source: TransitionGuess, target_phases: tuple[Phase, ...]
+) -> tuple[tuple[Phase, ...], TransitionGuess]:
+    """``source`` with each approach phase of ``target_phases`` that ``source_phases``
+    lacks inserted where the target has it: one interval at rest at the pose of the knot
+    it is inserted at, torques and forces those of the end of the phase before it (or of
+    the start of the phase after it, for a first phase), duration the middle of its bounds.
+
+    Raises:
+        ValueError: the schedules differ otherwise (by more than approach phases).
+    """
+    phases: list[Phase] = []
+    q, v = [source.q[:1]], [source.v[:1]]
+    acc, tau, forces, durations = [], [], [], []
+    i, start = 0, 0  # source phase, its first knot
+    for dst in target_phases:
+        src = source_phases[i] if i < len(source_phases) else None
+        if src is not None and (src.active, src.approach) == (dst.active, dst.approach):
+            n = source_phases[i].n_intervals
+            phases.append(source_phases[i])
+            q.append(source.q[start + 1 : start + n + 1])
+            v.append(source.v[start + 1 : start + n + 1])
+            acc.append(source.accelerations[i])
+            tau.append(source.torques[i])
+            forces.append(source.forces[i])
+            durations.append(source.durations[i])
+            i, start = i + 1, start + n
+        elif dst.approach:
+            near = (i - 1, -1) if i > 0 else (i, 0)  # (source phase, knot) to copy
+            phases.append(dst.with_intervals(1))
+            q.append(source.q[start : start + 1])
+            v.append(np.zeros((1, source.v.shape[1])))
+            acc.append(np.zeros((2, source.v.shape[1])))
+            tau.append(np.repeat(source.torques[near[0]][near[1]][None], 2, axis=0))
+            held = np.repeat(source.forces[near[0]][near[1]][None], 2, axis=0)
+            held[:, [c not in dst.active for c in CONTACTS]] = 0.0
+            forces.append(held)
+            durations.append(float(np.mean(dst.duration)))
+        else:
+            raise ValueError(f"phase {dst.name!r} is neither in the source nor an approach")
+    if i != len(source_phases):
+        raise ValueError("the source has phases the target lacks")
+    if len(phases) == len(source_phases):
+        return source_phases, source
+    guess = TransitionGuess(
+        np.concatenate(q),
+        np.concatenate(v),
+        tuple(acc),
+        tuple(tau),
+        tuple(forces),
+        np.array(durations),
+    )
+    return tuple(phases), guess
 
 
 def extend(

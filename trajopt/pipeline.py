@@ -1,8 +1,9 @@
 """Solve the transitions from scratch: keyframes, then the dynamic NLP, *down* then *up*.
 
 *down*: a quasi-static keyframe problem (the same constraints with v = a = 0, one or two
-intervals per phase, the rough collision cover) is solved from the transition-ready pose
-repeated; its keyframes, resampled on the manifold, seed the trapezoidal collocation NLP
+intervals per phase, the rough collision cover, no approach phase) is solved from the
+transition-ready pose repeated; its keyframes, resampled on the manifold (the approach
+phase inserted, held at the wheel's touch-down pose), seed the trapezoidal collocation NLP
 with the rough cover, whose solution seeds the same NLP with the fine cover (see
 :mod:`trajopt.collision_spheres`). *up* starts where *down* ends and ends in the ready
 pose; it is seeded with *down* played backwards (q reversed, v negated, a, tau and f as
@@ -94,8 +95,14 @@ class Transitions:
 
 
 def keyframe_phases(phases: tuple[Phase, ...]) -> tuple[Phase, ...]:
-    """One interval per phase, two for the swing phases (a mid-swing keyframe)."""
-    return tuple(p.with_intervals(2 if len(p.active) < 5 and p.wheel else 1) for p in phases)
+    """One interval per phase, two for the swing phases (a mid-swing keyframe); no
+    approach phase (a quasi-static keyframe tens of milliseconds from the next one would
+    be the same pose: :func:`trajopt.guess.resample` inserts them, held)."""
+    return tuple(
+        p.with_intervals(2 if len(p.active) < 5 and p.wheel else 1)
+        for p in phases
+        if not p.approach
+    )
 
 
 def time_reversed(guess: TransitionGuess) -> TransitionGuess:

@@ -4,6 +4,14 @@ A foot in contact touches the ``"upper"`` plate (top surface z = 0 of the transi
 frame, behind the hole's near edge) or the ``"lower"`` plate (z = -s); the wheel only ever
 touches the lower plate. A contact that stays on the same plate in consecutive phases
 keeps one stance point.
+
+An *approach* phase (``Phase.approach``) is a short phase just before a contact touches
+down (the next phase has it, this one does not) or, in a reversed schedule, just after
+it lifts off (the previous phase has it): its knots bring the contact from
+``CollocationConfig.approach_height`` above its plate to the plate over a few tens of
+milliseconds, so that the player's linear interpolation between knots does not make it
+touch early (:func:`approached_contacts`). Which contact it approaches is read from the
+neighbouring phases, so the same phase serves *down* and *up*.
 """
 
 from __future__ import annotations
@@ -30,6 +38,9 @@ class Phase:
         wheel: whether the wheel rolls on the lower plate.
         n_intervals: collocation intervals in the phase.
         duration: [s] (min, max) of the free phase duration.
+        approach: an approach (or, reversed, departure) phase: see the module docstring
+            and :func:`approached_contacts`; kept at its resolution by
+            :func:`trajopt.transitions.coarse`, left out of the keyframes.
     """
 
     name: str
@@ -37,6 +48,7 @@ class Phase:
     wheel: bool = False
     n_intervals: int = 8
     duration: tuple[float, float] = (0.5, 4.0)
+    approach: bool = False
 
     def __post_init__(self) -> None:
         for foot, surface in self.feet.items():
@@ -68,9 +80,38 @@ class Phase:
 
     def with_intervals(self, n_intervals: int) -> Phase:
         """The same phase with another resolution."""
-        return Phase(self.name, dict(self.feet), self.wheel, n_intervals, self.duration)
+        return Phase(
+            self.name, dict(self.feet), self.wheel, n_intervals, self.duration, self.approach
+        )
 
 
 def reversed_schedule(phases: tuple[Phase, ...]) -> tuple[Phase, ...]:
     """The schedule of the time-reversed motion (the same phases, last first)."""
     return tuple(reversed(phases))
+
+
+def approached_contacts(phases: tuple[Phase, ...], p: int) -> list[tuple[str, str, int]]:
+    """(contact, plate, far knot) of the contacts that approach phase ``p`` brings to or
+    takes from their plate (none unless ``phases[p].approach``).
+
+    A contact touches down at the phase's end when the next phase has it and this one does
+    not; its far knot (``approach_height`` above the plate) is then the phase's first,
+    ``k = 0``. A contact lifts off at the phase's start when the previous phase has it;
+    its far knot is the phase's last, ``k = n_intervals``. Derived from the neighbours
+    only, so a reversed schedule's departure is found as its approach was.
+    """
+    phase = phases[p]
+    if not phase.approach:
+        return []
+    out = []
+    if p + 1 < len(phases):
+        after = phases[p + 1]
+        out += [(c, after.surface_of(c), 0) for c in after.active if c not in phase.active]
+    if p > 0:
+        before = phases[p - 1]
+        out += [
+            (c, before.surface_of(c), phase.n_intervals)
+            for c in before.active
+            if c not in phase.active
+        ]
+    return out

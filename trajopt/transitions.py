@@ -19,17 +19,26 @@ of *down* and ends exactly at the start of *down* (but for the free wheel angle)
 In the committed library (``library.load(name).metadata.notes`` has them), *down* starts
 with the base at (-0.322, 0, 0.223) m of the transition frame, level, and ends at
 (0.128, 0, -0.307) m, level, standing on the lower plate with the wheel on it ahead; each
-takes 11.0 s.
+takes 10.6 s (the wheel touches down at 3.31 s, after a 40 ms approach).
 
 Phases of *down* (F = front feet, R = rear feet, W = wheel):
 
-1. ``reach``       F R on the upper plate; the arm reaches through the hole;
-2. ``load_wheel``  F R upper + W: the wheel takes load on the lower plate;
-3. ``front_down``  R upper + W: the front legs swing over the edge, the body pitches
+1. ``reach``       F R on the upper plate; the arm reaches through the hole and brings
+   the wheel to ``CollocationConfig.approach_height`` (6 mm) above the lower plate;
+2. ``approach``    F R upper, one short interval (25-40 ms): the wheel comes down those
+   last millimetres and touches the lower plate at its end (an approach phase,
+   :class:`trajopt.schedule.Phase`; in *up*, reversed, the wheel's departure);
+3. ``load_wheel``  F R upper + W: the wheel takes load on the lower plate;
+4. ``front_down``  R upper + W: the front legs swing over the edge, the body pitches
    down into the hole, carried by the rear legs and the arm;
-4. ``bridge``      R upper + F lower + W;
-5. ``rear_down``   F lower + W: the rear legs leave the upper plate and come through;
-6. ``stand``       F R lower + W: the body levels and comes to rest.
+5. ``bridge``      R upper + F lower + W;
+6. ``rear_down``   F lower + W: the rear legs leave the upper plate and come through;
+7. ``stand``       F R lower + W: the body levels and comes to rest.
+
+Why ``approach``: the player interpolates positions linearly between knots ~0.5 s apart;
+with the wheel ``swing_lift`` above the plate one knot before touch-down, a few
+millimetres of tracking error made it touch the plate 0.11 s early in MuJoCo
+(``docs/trajopt-tuning.md``).
 """
 
 from __future__ import annotations
@@ -80,13 +89,15 @@ def _feet(front: str | None, rear: str | None) -> dict[str, str]:
 
 
 def down_phases() -> tuple[Phase, ...]:
-    """The contact schedule of *down* at the library's resolution (20 intervals, ~0.5 s).
+    """The contact schedule of *down* at the library's resolution (21 intervals, ~0.5 s
+    but the approach's one of 25-40 ms).
 
     It solves in about a minute and its trajectories play in MuJoCo; twice as many
     intervals cost about ten times the solve time (``docs/trajopt-tuning.md``).
     """
     return (
         Phase("reach", _feet("upper", "upper"), False, 4, (1.5, 5.0)),
+        Phase("approach", _feet("upper", "upper"), False, 1, (0.025, 0.04), approach=True),
         Phase("load_wheel", _feet("upper", "upper"), True, 2, (0.4, 2.0)),
         Phase("front_down", _feet(None, "upper"), True, 5, (1.0, 5.0)),
         Phase("bridge", _feet("lower", "upper"), True, 2, (0.4, 2.0)),
@@ -106,8 +117,12 @@ def transition_specs(n_phases: int | None = None) -> dict[str, TransitionSpec]:
 
 
 def coarse(phases: tuple[Phase, ...], factor: float = 0.5) -> tuple[Phase, ...]:
-    """The schedule at a coarser resolution (at least 2 intervals per phase)."""
-    return tuple(p.with_intervals(max(2, int(round(p.n_intervals * factor)))) for p in phases)
+    """The schedule at a coarser resolution (at least 2 intervals per phase; an approach
+    phase keeps its intervals)."""
+    return tuple(
+        p if p.approach else p.with_intervals(max(2, int(round(p.n_intervals * factor))))
+        for p in phases
+    )
 
 
 def ready_configuration(robot: RobotModel, scene: ManwayScene) -> np.ndarray:

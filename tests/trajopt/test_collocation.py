@@ -189,3 +189,79 @@ def test_the_force_scale_is_the_weight_under_the_models_gravity() -> None:
     q = moon.standing_configuration()
     residual = knots.dynamics_residual(q, np.zeros(moon.nv), np.zeros(moon.nv), 0, 0)
     np.testing.assert_allclose(np.asarray(residual).ravel()[2], knots.weight, rtol=1e-9)
+
+
+def test_the_approach_phase_is_found_from_its_neighbours_both_ways() -> None:
+    """*down*'s approach brings the wheel to the lower plate, its first knot the far one;
+    *up* (the schedule reversed) has the same phase as the wheel's departure, its last knot
+    the far one; no other phase approaches anything."""
+    from trajopt.schedule import approached_contacts, reversed_schedule
+    from trajopt.transitions import down_phases
+
+    down = down_phases()
+    up = reversed_schedule(down)
+    a = next(p for p, phase in enumerate(down) if phase.approach)
+    assert down[a - 1].name == "reach" and down[a + 1].name == "load_wheel"
+    assert approached_contacts(down, a) == [("wheel", "lower", 0)]
+    b = len(up) - 1 - a
+    assert approached_contacts(up, b) == [("wheel", "lower", up[b].n_intervals)]
+    others = [p for p in range(len(down)) if p != a]
+    assert all(approached_contacts(down, p) == [] for p in others)
+
+
+def test_swing_lift_applies_one_knot_beyond_the_approach_phase() -> None:
+    """The wheel is ``swing_lift`` above the plate one knot before the approach starts
+    (after the departure ends), never at the approach's own knots, whose far one has it
+    at ``approach_height``; the clearance rows exempt the wheel there and inside the
+    approach interval, not one knot farther out."""
+    from trajopt.collocation import _knot_contacts, _swinging_near_plate
+    from trajopt.schedule import reversed_schedule
+    from trajopt.transitions import coarse, down_phases
+
+    for phases in (down_phases(), reversed_schedule(down_phases()), coarse(down_phases(), 0.75)):
+        a = next(p for p, phase in enumerate(phases) if phase.approach)
+        assert phases[a].n_intervals == 1
+        lifts = {
+            (p, k): _swinging_near_plate(phases, p, k)
+            for p in range(len(phases))
+            for k in range(phases[p].n_intervals + 1)
+        }
+        wheel = sorted(key for key, pairs in lifts.items() if ("wheel", "lower") in pairs)
+        start = sum(p.n_intervals for p in phases[:a])  # the approach's first knot
+        landing = phases[a + 1].wheel  # down: the wheel lands after the approach
+        neighbour = a - 1 if landing else a + 1
+        k = phases[neighbour].n_intervals - 1 if landing else 1
+        assert wheel == [(neighbour, k)]
+        exempt = [j for j, t in enumerate(_knot_contacts(phases)) if ("wheel", "lower") in t]
+        if landing:
+            assert exempt[0] == start
+        else:
+            assert exempt[-1] == start + 1
+
+
+def test_resampling_the_keyframes_inserts_the_approach_phase(knots: KnotFunctions) -> None:
+    """The keyframes have no approach phase; resampled to the collocation schedule, it is
+    held at the knot it is inserted at, with the feet's forces of the phase before it."""
+    from trajopt.guess import resample
+    from trajopt.pipeline import keyframe_phases
+    from trajopt.transitions import coarse, down_phases
+
+    target = coarse(down_phases(), 0.75)
+    source_phases = keyframe_phases(target)
+    assert len(source_phases) == len(target) - 1
+    n_src = sum(p.n_intervals for p in source_phases) + 1
+    q = np.tile(RobotModel().standing_configuration(), (n_src, 1))
+    q[:, 0] = np.linspace(0.0, 1.0, n_src)
+    source = constant_guess(knots, source_phases, q[0])
+    source = dataclasses.replace(source, q=q)
+    guess = resample(knots, source_phases, source, target, has_velocity=False)
+    assert guess.q.shape[0] == sum(p.n_intervals for p in target) + 1
+    assert len(guess.durations) == len(guess.forces) == len(target)
+    a = next(p for p, phase in enumerate(target) if phase.approach)
+    first = sum(p.n_intervals for p in target[:a])
+    np.testing.assert_allclose(guess.q[first + 1], guess.q[first])
+    assert guess.q[first, 0] == pytest.approx(q[source_phases[0].n_intervals, 0])
+    assert guess.durations[a] == pytest.approx(np.mean(target[a].duration))
+    wheel = CONTACTS.index("wheel")
+    assert np.all(guess.forces[a][:, wheel] == 0.0)
+    np.testing.assert_allclose(guess.forces[a][0], guess.forces[a - 1][-1])

@@ -20,12 +20,14 @@ from trajopt.transitions import down_phases, transition_specs
 
 
 def _problem(robot: RobotModel, knots: KnotFunctions, cover: str, static: bool):
-    """Every phase of *down*: its keyframes, or two intervals per phase (the fewest with a
-    knot inside each phase), so every contact set's exemptions are in the clearance rows."""
+    """Every phase of *down*: its keyframes (all but the approach phase), or two intervals
+    per phase (the fewest with a knot inside each phase; the approach phase's one), so
+    every contact set's exemptions are in the clearance rows."""
     down = transition_specs()["down"]
-    two_intervals = tuple(p.with_intervals(2) for p in down.phases)
+    two_intervals = tuple(p if p.approach else p.with_intervals(2) for p in down.phases)
     phases = keyframe_phases(down.phases) if static else two_intervals
-    assert [p.name for p in phases] == [p.name for p in down_phases()]
+    expected = [p.name for p in down_phases() if not (static and p.approach)]
+    assert [p.name for p in phases] == expected
     config = CollocationConfig() if cover == "fine" else CollocationConfig().rough()
     start = "ready" if static else "fixed"
     return build_transition_problem(

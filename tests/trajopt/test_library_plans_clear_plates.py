@@ -6,8 +6,8 @@ Each library trajectory, played through tray 0 of the default column, is checked
   (:mod:`tests.trajopt.plate_clearance`): every collision ball, the feet's and the
   wheel's included, ``collision_margin`` clear of every plate solid, but a contact's balls
   from the solid its contact stands on where the NLP exempts them (at a knot where it is
-  scheduled, inside an interval where it is scheduled at both ends); each row to IPOPT's
-  ``constr_viol_tol``;
+  scheduled or in an approach phase, inside an interval where it is so at both ends); each
+  row to IPOPT's ``constr_viol_tol``;
 * every millisecond, sampled as the player samples it (:class:`library.TrajectorySampler`),
   in the MuJoCo scene: MuJoCo's collision detection checks the robot's collision
   primitives, at their real size, against the column's plates, and none may be more than
@@ -16,8 +16,10 @@ Each library trajectory, played through tray 0 of the default column, is checked
   down and lifts off at phase boundaries, at rest on its plate).
 
 The contact schedule, and each contact's plate, is read from the file
-(:mod:`tests.library.committed_plans`). A plan that fails here cannot play: the
-controller would have to push a leg through steel.
+(:mod:`tests.library.committed_plans`); an approach phase (:class:`trajopt.schedule.Phase`)
+is a phase no longer than the longest approach of the pipeline's schedule, and the contact
+it approaches is the one its neighbour has on a plate and it has not. A plan that fails
+here cannot play: the controller would have to push a leg through steel.
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ from tests.library.committed_plans import (
     WHEEL,
     contacts_at,
     phase_plates,
+    phases_at,
     tray_of,
 )
 from tests.trajopt.plate_clearance import check_point_clearances, check_points, interpolate
@@ -48,6 +51,7 @@ from trajopt.collocation import check_configuration
 from trajopt.collocation import check_points as nlp_check_points
 from trajopt.collocation_config import CollocationConfig
 from trajopt.scene import YAW_TRANSITION_TO_MANWAY, ManwayScene
+from trajopt.transitions import down_phases
 
 # [m] deepest overlap allowed between a robot primitive and a plate it is not scheduled to
 # touch. The NLP puts the wheel's contact point a radius below its axle; with the axle
@@ -56,8 +60,27 @@ from trajopt.scene import YAW_TRANSITION_TO_MANWAY, ManwayScene
 PENETRATION_MAX = 0.001
 STEP = 0.001  # [s] replay step, the player's control period
 REPORTED_DISTANCE = 0.05  # [m] MuJoCo reports robot-plate pairs closer than this
+# [s] a file's phase this short is an approach phase: the pipeline's approach phases last
+# 25-40 ms (to IPOPT's tolerance: 1 ms is ample), its other phases at least 0.4 s
+APPROACH_MAX = max(p.duration[1] for p in down_phases() if p.approach) + 1e-3
 TRAJOPT_CONTACT = {WHEEL: "wheel"}  # library contact name -> trajopt's, where they differ
 Pair = tuple[str, str | None, str, bool]  # robot geom, its contact, world geom, exempt
+
+
+def approached_plates(
+    trajectory: library.Trajectory, plates: tuple[dict[str, str], ...], time: float
+) -> dict[str, str]:
+    """``{contact: plate}`` of the contacts that an approach phase holding ``time`` [s]
+    brings to their plate (the NLP exempts their balls from it there, as if touching)."""
+    out: dict[str, str] = {}
+    phases = trajectory.schedule.phases
+    for p in phases_at(trajectory, time):
+        if phases[p].end - phases[p].start > APPROACH_MAX:
+            continue
+        for q in (p - 1, p + 1):
+            if 0 <= q < len(phases):
+                out |= {c: plate for c, plate in plates[q].items() if c not in plates[p]}
+    return out
 
 
 def transform_world_to_transition(column) -> np.ndarray:
@@ -154,7 +177,9 @@ def test_balls_clear_every_plate_at_the_nlps_check_points(robot: RobotModel, nam
     touching = [
         {
             (TRAJOPT_CONTACT.get(c, c), plate)
-            for c, plate in contacts_at(trajectory, plates, t).items()
+            for c, plate in (
+                contacts_at(trajectory, plates, t) | approached_plates(trajectory, plates, t)
+            ).items()
         }
         for t in trajectory.t
     ]

@@ -25,9 +25,9 @@ from trajopt.transitions import coarse, ready_configuration, transition_specs
 
 @pytest.fixture(scope="module")
 def spec() -> StageSpec:
-    """The first two phases of *down* (reach, load the wheel) at 4 intervals, rough cover,
-    a few IPOPT iterations: small enough to build in seconds."""
-    down = transition_specs(n_phases=2)["down"]
+    """The first three phases of *down* (reach, approach, load the wheel) at 5 intervals,
+    rough cover, a few IPOPT iterations: small enough to build in seconds."""
+    down = transition_specs(n_phases=3)["down"]
     return StageSpec(
         phases=coarse(down.phases, 0.5),
         scene=ManwayScene(),

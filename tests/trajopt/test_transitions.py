@@ -20,12 +20,13 @@ from trajopt.collocation_config import CollocationConfig
 from trajopt.knot_functions import CONTACTS, KnotFunctions
 from trajopt.pipeline import PipelineConfig, solve_transitions, time_reversed, up_phases
 from trajopt.scene import ManwayScene
+from trajopt.schedule import approached_contacts
 from trajopt.solution import TransitionSolution
 from trajopt.solve import SolverConfig, max_violation, set_guess
 from trajopt.transitions import transition_specs
 
 pytestmark = pytest.mark.slow
-RESOLUTION = 0.75  # [-] as `--coarse`: 15 intervals (the library: 20); at 0.5 the NLP stalls
+RESOLUTION = 0.75  # [-] as `--coarse`: 16 intervals (the library: 21); at 0.5 the NLP stalls
 TOLERANCE = 1e-6  # [SI] constraint violation accepted at the solution
 FORCE_TOLERANCE = 1e-4  # [N] forces are NLP variables scaled by m g ~ 160 N
 
@@ -175,13 +176,14 @@ def test_balls_clear_every_plate_at_the_check_points(
     """Every collision ball, the feet's and the wheel's included, ``collision_margin`` clear
     of every plate solid at the NLP's check points (:mod:`tests.trajopt.plate_clearance`),
     but a contact's balls from the solid its contact stands on, where the schedule has it
-    touching; each row to IPOPT's tolerance."""
+    touching or brings it there in an approach phase; each row to IPOPT's tolerance."""
     config = CollocationConfig()
     touching: list[set[tuple[str, str]]] = [set() for _ in down.t]
     start = 0
-    for phase in down.phases:
+    for p, phase in enumerate(down.phases):
+        approached = {(c, plate) for c, plate, _ in approached_contacts(down.phases, p)}
         for j in range(start, start + phase.n_intervals + 1):
-            touching[j] |= {(c, phase.surface_of(c)) for c in phase.active}
+            touching[j] |= {(c, phase.surface_of(c)) for c in phase.active} | approached
         start += phase.n_intervals
     found = check_point_clearances(
         robot,
