@@ -142,9 +142,16 @@ def read(directory: str | Path = DATA_DIR) -> list[Verdict]:
 
 
 def record(verdict: Verdict, directory: str | Path = DATA_DIR) -> Path:
-    """Add ``verdict``, replacing any earlier one with the same bindings and tray."""
+    """Add ``verdict``, replacing any earlier one with the same bindings and tray, and
+    dropping those of the same entry's earlier files (no longer in the library, they can
+    never bind again)."""
     directory = Path(directory)
-    kept = [v for v in read(directory) if not (v.binds(verdict) and v.tray == verdict.tray)]
+    kept = [
+        v
+        for v in read(directory)
+        if not (v.binds(verdict) and v.tray == verdict.tray)
+        and not (v.entry == verdict.entry and v.file_hash != verdict.file_hash)
+    ]
     kept.append(verdict)
     kept.sort(key=lambda v: (v.entry, v.tray, v.turned))
     path = directory / VERDICTS_FILE

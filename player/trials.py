@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
 import library
 from models.column import ColumnGeometry
@@ -20,7 +21,7 @@ from player.backends import MujocoBackend
 from player.behaviours import PlaybackConfig, PlayTrajectory
 from player.behaviours.transition_outcome import ContactMonitor, TransitionOutcome
 from player.logging import McapLogger
-from player.runner import Fault, Runner
+from player.runner import Runner
 from player.verification.plan_contacts import plan_contacts
 
 
@@ -34,6 +35,7 @@ def play_transition(
     turned: bool = False,
     config: PlaybackConfig | None = None,
     unverified: str = "",
+    start_offset: tuple[float, float, float] = (0.0, 0.0, 0.0),
 ) -> TransitionOutcome:
     """Play library trajectory ``name`` (or a loaded one) through ``tray_index``'s manway.
 
@@ -47,6 +49,9 @@ def play_transition(
         turned: play it in the manway frame turned by pi (the other long side).
         config: the playback's gains.
         unverified: why the entry is unverified, if it is (recorded in the log).
+        start_offset: (forward [m], left [m], yaw [rad]) of the robot's placement from the
+            first knot, in the frame of the motion's heading there: the whole robot moved
+            and turned about the base's vertical, as a walked approach may leave it.
 
     Raises:
         library.LibraryError: the trajectory is missing, corrupt or made for another
@@ -82,13 +87,14 @@ def play_transition(
             ),
         )
         try:
-            state = runner.adopt(backend.set_state(*playback.initial_state()))
+            q0, v0 = playback.initial_state()
+            state = runner.adopt(backend.set_state(offset_configuration(q0, start_offset), v0))
             monitor.start_time = state.time
             runner.event(state.time, "transition start", name=trajectory.name, tray=tray_index)
             if unverified:
                 runner.event(state.time, "unverified entry used", text_detail=unverified)
             result = runner.run(playback)
-            fault = "" if result.fault is Fault.NONE else result.reason
+            fault = "" if result.ok else result.reason  # a fault, or the behaviour failed
             runner.event(result.state.time, "transition end", fault=fault)
         finally:
             if log is not None:
@@ -117,3 +123,22 @@ def play_transition(
         first_unscheduled=dict(monitor.first_unscheduled),
         fault=fault,
     )
+
+
+def offset_configuration(q: np.ndarray, offset: tuple[float, float, float]) -> np.ndarray:
+    """``q`` (nq,) with its base moved ``offset`` = (forward [m], left [m], yaw [rad]) in the
+    frame of its heading and turned by the yaw about world z; joints unchanged."""
+    forward, left, yaw = offset
+    heading = float(np.arctan2(*_heading_axis(q)[::-1]))
+    c, s = np.cos(heading), np.sin(heading)
+    out = q.copy()
+    out[0] += c * forward - s * left
+    out[1] += s * forward + c * left
+    turn = pin.Quaternion(pin.utils.rpyToMatrix(0.0, 0.0, yaw))
+    out[3:7] = (turn * pin.Quaternion(q[3:7])).normalized().coeffs()
+    return out
+
+
+def _heading_axis(q: np.ndarray) -> np.ndarray:
+    """(x, y) of the base's forward axis in the world."""
+    return pin.Quaternion(q[3:7]).toRotationMatrix()[:2, 0]

@@ -41,10 +41,13 @@ from dataclasses import dataclass
 import casadi as cs
 import numpy as np
 
-from models import ColumnGeometry
+from models import INCH, ColumnGeometry
 from trajopt.exceptions import TrajoptError
 
 EXTENT = 1.0  # [m] how far the modelled upper plate reaches beyond the hole
+# [m] the tray spacings whose transitions the toolkit builds and verifies (README); real
+# columns are commonly 18-30 in apart
+SUPPORTED_TRAY_SPACING = (20.0 * INCH, 26.0 * INCH)
 # The solids a collision ball keeps clear of, in the column order of
 # ``KnotFunctions.collision``: the upper plate's four boxes, then the lower plate.
 PLATE_SOLIDS = ("near", "far", "left", "right", "lower")
@@ -85,10 +88,18 @@ class ManwayScene:
         return np.array([self.spacing, self.thickness, self.hole_length, self.hole_width])
 
     def check_column(self, column: ColumnGeometry, tray: int = 0) -> None:
-        """Raise if the landing region is not solid plate of the tray below ``tray``: it
-        must lie inside that tray's disc and clear of its manway."""
+        """Raise if the tray spacing is outside :data:`SUPPORTED_TRAY_SPACING` or the
+        landing region is not solid plate of the tray below ``tray``: it must lie inside
+        that tray's disc and clear of its manway."""
         if tray + 1 >= column.n_trays:
             raise TrajoptError(f"{column.source}: tray {tray} has no tray below it")
+        low, high = SUPPORTED_TRAY_SPACING
+        if not low - 1e-9 <= column.tray_spacing <= high + 1e-9:
+            raise TrajoptError(
+                f"{column.source}: tray spacing {column.tray_spacing / INCH:.1f} in "
+                f"({column.tray_spacing:.3f} m) is outside the supported range "
+                f"{low / INCH:.0f}-{high / INCH:.0f} in ({low:.3f}-{high:.3f} m)"
+            )
         to_world = column.transform_manway_to_world(tray)
         yaw = math.atan2(to_world[1, 0], to_world[0, 0]) + YAW_TRANSITION_TO_MANWAY
         c, s = math.cos(yaw), math.sin(yaw)

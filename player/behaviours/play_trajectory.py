@@ -8,8 +8,14 @@ on the actuated joints (sent as a motor command: the drivers apply the PD and cl
 actuator limits), with :math:`q_d, \\dot q_d, \\tau_{ff}` sampled from the trajectory
 mapped from its manway frame to the world for the tray it passes through. The
 feed-forward is the optimised torque: gravity compensation alone cannot say how the load is
-shared between the feet and the wheel. After the end the final knot is held for
-``settle`` seconds; then the behaviour is done.
+shared between the feet and the wheel. The stance legs' references are rewritten by
+:class:`~player.control.stance_retarget.StanceRetarget` so that the base follows its
+planned pose in the world over the feet where they stand (and roll): that takes out the
+start offset a walked approach leaves, a foot landed off its plan, and the feet's rolling
+(joint tracking alone carried *up*'s base 4 cm off and its boom onto the plate). A start
+farther from the first knot than :class:`StartTolerance` is refused: the behaviour fails
+at once, naming the offset, and the robot is held where it stands. After the end the
+final knot is held for ``settle`` seconds; then the behaviour is done.
 """
 
 from __future__ import annotations
@@ -23,6 +29,7 @@ from models.column import ColumnGeometry
 from models.robot_model import RobotModel
 from player.behaviours.base import Behaviour, Status
 from player.control import JointGains, TransitionController
+from player.control.stance_retarget import RetargetConfig, StanceRetarget
 from player.messages import MotorCommand, RobotState
 
 # Stiff legs for the closed chains through the feet, softer arm, a stiff lead screw;
@@ -33,11 +40,36 @@ TRANSITION_GAINS = JointGains(
 
 
 @dataclass(frozen=True, slots=True)
+class StartTolerance:
+    """How far from its first knot a trajectory may start (the retargeting takes it out).
+
+    ``verify`` and the slow start-offset test prove every start within 2 cm in x and y and
+    5 deg in yaw; the bounds leave a margin over that and cover what the approach leaves
+    (the walker arrives within 1 cm and 2 deg). Beyond them the playback refuses to start,
+    and the mission re-approaches.
+
+    Attributes:
+        position: [m] largest horizontal distance of the base from the first knot's.
+        yaw: [rad] largest heading difference.
+        height: [m] largest vertical difference (the robot must stand on the right plate).
+    """
+
+    position: float = 0.03
+    yaw: float = float(np.deg2rad(7.0))
+    height: float = 0.03
+
+
+@dataclass(frozen=True, slots=True)
 class PlaybackConfig:
-    """Gains of the playback and the hold after it."""
+    """Gains of the playback, its stance-leg retargeting and the hold after it.
+
+    ``retarget`` None plays the joints as planned (no correction of the base's offset).
+    """
 
     gains: JointGains = TRANSITION_GAINS
     settle: float = 1.0  # [s] the final knot held after the trajectory ends
+    retarget: RetargetConfig | None = RetargetConfig()
+    start_tolerance: StartTolerance = StartTolerance()
 
 
 class PlayTrajectory(Behaviour):
@@ -76,6 +108,8 @@ class PlayTrajectory(Behaviour):
         self.sampler = library.TrajectorySampler(self.trajectory)
         self.q_d, self.v_d, self.tau_ff = self.sampler.buffers()
         self.controller = TransitionController(robot, config.gains)
+        self.retarget = StanceRetarget(robot, config.retarget) if config.retarget else None
+        self._contacts = np.zeros(len(library.CONTACT_NAMES), dtype=bool)
         self.max_torque_ratio = 0.0
         self.max_joint_error = 0.0
         self._tick = 0
@@ -95,6 +129,33 @@ class PlayTrajectory(Behaviour):
         self._tick = 0
         self._ticks = int(round((self.duration + self.config.settle) / dt))
         self.max_torque_ratio = self.max_joint_error = 0.0
+        if self.retarget is not None:
+            self.retarget.reset()
+        refusal = self.start_refusal(state.q)
+        if refusal:
+            self.finish(Status.FAILED, refusal)
+
+    def start_offset(self, q: np.ndarray) -> tuple[float, float, float]:
+        """(horizontal distance [m], |yaw difference| [rad], |height difference| [m]) of the
+        base of ``q`` (nq,) from the first knot, world frame."""
+        first = self.trajectory.q[0]
+        distance = float(np.hypot(q[0] - first[0], q[1] - first[1]))
+        yaw = abs(_yaw(q[3:7]) - _yaw(first[3:7]))
+        yaw = min(yaw, 2.0 * np.pi - yaw)
+        return distance, yaw, abs(float(q[2] - first[2]))
+
+    def start_refusal(self, q: np.ndarray) -> str:
+        """Why the trajectory cannot start from ``q`` (nq,), or ``""`` if it can."""
+        distance, yaw, height = self.start_offset(q)
+        bound = self.config.start_tolerance
+        if distance <= bound.position and yaw <= bound.yaw and height <= bound.height:
+            return ""
+        return (
+            f"{self.name}: the robot stands {distance * 100:.1f} cm, {np.rad2deg(yaw):.1f} deg "
+            f"and {height * 100:.1f} cm (height) from its first knot, beyond the start "
+            f"tolerance ({bound.position * 100:.0f} cm, {np.rad2deg(bound.yaw):.0f} deg, "
+            f"{bound.height * 100:.0f} cm): re-approach the transition-ready spot"
+        )
 
     @property
     def elapsed(self) -> float:
@@ -102,6 +163,8 @@ class PlayTrajectory(Behaviour):
         return max(self._tick - 1, 0) * self.dt
 
     def tick(self, state: RobotState) -> MotorCommand | None:
+        if self.status is not Status.RUNNING:
+            return None
         if self._tick >= self._ticks:
             self.finish(Status.DONE, f"{self.name} played and settled")
             return None
@@ -109,6 +172,9 @@ class PlayTrajectory(Behaviour):
         t = min(trajectory.start_time + self._tick * self.dt, trajectory.end_time)
         self._tick += 1
         self.sampler.sample(t, self.q_d, self.v_d, self.tau_ff)
+        if self.retarget is not None:
+            self.sampler.contact_state(t, self._contacts)
+            self.retarget.apply(state.q, self.q_d, self._contacts, self.dt)
         controller = self.controller
         command = controller.compute(state, self.q_d, self.v_d, self.tau_ff)
         self.max_torque_ratio = max(self.max_torque_ratio, controller.torque_ratio)
@@ -117,3 +183,9 @@ class PlayTrajectory(Behaviour):
             self.max_joint_error, float(np.max(np.abs(self.q_d[act_q] - state.q[act_q])))
         )
         return command
+
+
+def _yaw(quaternion: np.ndarray) -> float:
+    """[rad] heading of a pinocchio quaternion (x, y, z, w) about world z."""
+    x, y, z, w = (float(c) for c in quaternion)
+    return float(np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))

@@ -36,6 +36,15 @@ def test_a_verdict_round_trips_and_a_newer_one_replaces_it(tmp_path):
     assert read[0].measured["contact_on_plate"] == math.inf  # inf survives JSON
 
 
+def test_a_rebuilt_file_drops_the_verdicts_of_the_one_it_replaced(tmp_path):
+    verdicts.record(_verdict(), tmp_path)
+    verdicts.record(_verdict(tray=1, turned=True), tmp_path)
+    verdicts.record(_verdict(entry="up"), tmp_path)
+    verdicts.record(_verdict(file_hash="g" * 64), tmp_path)  # down rebuilt, tray 0 verified
+    read = verdicts.read(tmp_path)
+    assert [(v.entry, v.tray, v.file_hash[0]) for v in read] == [("down", 0, "g"), ("up", 0, "f")]
+
+
 def test_require_finds_only_a_passing_verdict_with_the_same_bindings(tmp_path):
     verdicts.record(_verdict(), tmp_path)
     assert verdicts.require(_verdict(passed=False, measured={}), tmp_path).passed

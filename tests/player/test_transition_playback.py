@@ -1,32 +1,45 @@
 """PlayTrajectory: PD on the library trajectory plus its optimised torque."""
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import library
 from models import RobotModel, default_column
-from player.behaviours import TRANSITION_GAINS, PlayTrajectory, Status
+from player.behaviours import TRANSITION_GAINS, PlaybackConfig, PlayTrajectory, Status
 from player.control import JointGains
+from player.control.stance_retarget import RetargetConfig
 from player.messages import RobotState
 
 
 def test_on_the_trajectory_the_command_is_the_optimised_torque():
+    """On the plan the command is its torque. (The plan's feet pivot where a ball rolls:
+    with the retargeting's rolling on, a robot exactly on the plan has its stance legs
+    reach for where the balls would have rolled, and the swing legs answer any lag of the
+    base: both are off here.)"""
     robot = RobotModel()
-    play = PlayTrajectory(robot, default_column(), library.load("down"), 0)
+    config = PlaybackConfig(retarget=RetargetConfig(rolling=False, swing=False))
+    play = PlayTrajectory(robot, default_column(), library.load("down"), 0, config)
     dt = 0.001
     play.start(RobotState(0.0, *play.initial_state()), dt)
     trajectory = play.trajectory
     sampler = library.TrajectorySampler(trajectory)  # an independent one
     q_d, v_d, tau_ff = sampler.buffers()
-    for tick in range(int(round(play.duration / dt))):
+    ticks = int(round(play.duration / dt))
+    for tick in range(ticks):
         sampler.sample(trajectory.start_time + tick * dt, q_d, v_d, tau_ff)
         state = RobotState(tick * dt, q_d.copy(), v_d.copy())  # on the plan
         command = play.tick(state)
         assert command is not None
-        np.testing.assert_allclose(command.tau, tau_ff, atol=1e-9)
-        np.testing.assert_allclose(play.controller.tau, tau_ff, atol=1e-9)  # no PD correction
-    assert play.max_joint_error < 1e-12
-    np.testing.assert_allclose(play.tick(state).tau, trajectory.tau[-1], atol=1e-9)
+        # no PD correction: on the plan the stance legs' retargeting is the closed-form IK's
+        # round trip, exact to ~1e-8 rad (1e-5 N m at the transition gains)
+        np.testing.assert_allclose(command.tau, tau_ff, atol=1e-5)
+        np.testing.assert_allclose(play.controller.tau, tau_ff, atol=1e-5)
+    assert play.max_joint_error < 1e-7
+    last = min(trajectory.start_time + ticks * dt, trajectory.end_time)
+    sampler.sample(last, q_d, v_d, tau_ff)
+    state = RobotState(ticks * dt, q_d.copy(), v_d.copy())
+    np.testing.assert_allclose(play.tick(state).tau, tau_ff, atol=1e-5)
     held = 0
     while play.tick(state) is not None:  # the last knot held, then done
         held += 1
@@ -36,7 +49,8 @@ def test_on_the_trajectory_the_command_is_the_optimised_torque():
 
 def test_a_joint_error_is_corrected_with_the_transition_gains():
     robot = RobotModel()
-    play = PlayTrajectory(robot, default_column(), library.load("down"), 0)
+    config = PlaybackConfig(retarget=None)  # the joint PD alone
+    play = PlayTrajectory(robot, default_column(), library.load("down"), 0, config)
     q, v = play.initial_state()
     index = robot.joint_q_index("FL_calf_joint")
     q[index] -= 0.01  # [rad] the calf lags its reference
@@ -50,3 +64,34 @@ def test_a_joint_error_is_corrected_with_the_transition_gains():
     assert kp[names.index("FL_hip_joint")] == 1.0
     assert kp[names.index("arm_pitch_joint")] == 2.0
     assert kp[names.index("arm_extend_joint")] == 3.0
+
+
+@pytest.mark.parametrize(
+    "shift, yaw, refused",
+    [
+        ((0.02, -0.02, 0.0), 5.0, False),  # the corner the verification proves
+        ((0.035, 0.0, 0.0), 0.0, True),
+        ((0.0, 0.0, 0.0), 8.0, True),
+        ((0.0, 0.0, 0.05), 0.0, True),  # not on the plate the plan starts on
+    ],
+)
+def test_a_start_beyond_the_tolerance_is_refused(shift, yaw, refused):
+    robot = RobotModel()
+    play = PlayTrajectory(robot, default_column(), library.load("down"), 0)
+    q, v = play.initial_state()
+    q[:3] += shift
+    turn = pin.Quaternion(pin.utils.rpyToMatrix(0.0, 0.0, np.deg2rad(yaw)))
+    q[3:7] = (turn * pin.Quaternion(q[3:7])).coeffs()
+    distance, yaw_off, height = play.start_offset(q)
+    assert distance == pytest.approx(np.hypot(*shift[:2]))
+    assert yaw_off == pytest.approx(np.deg2rad(yaw))
+    assert height == pytest.approx(shift[2])
+    play.start(RobotState(0.0, q, v), 0.001)
+    if refused:
+        assert play.status is Status.FAILED
+        assert "beyond the start tolerance" in play.reason
+        assert "re-approach" in play.reason
+        assert play.tick(RobotState(0.0, q, v)) is None
+    else:
+        assert play.status is Status.RUNNING
+        assert play.tick(RobotState(0.0, q, v)) is not None

@@ -9,7 +9,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from models import RobotModel, default_column
+from models import INCH, RobotModel, default_column
 from models.robot_description import FOOT_FRAMES, FOOT_RADIUS, WHEEL_RADIUS
 from trajopt.collision_spheres import COLLISION_SPHERES
 from trajopt.exceptions import ScheduleError, TrajoptError
@@ -132,6 +132,19 @@ def test_landing_region_beyond_the_lower_tray_is_refused() -> None:
     small = dataclasses.replace(default_column(), tray_radius=0.75)  # 0.889 m by default
     with pytest.raises(TrajoptError, match=r"corner .* lies outside tray 1 \(radius 0.750 m\)"):
         ManwayScene.from_column(small).check_column(small, 0)
+
+
+@pytest.mark.parametrize("inches", [19.0, 27.0])
+def test_a_tray_spacing_outside_the_supported_range_is_refused(inches: float) -> None:
+    column = dataclasses.replace(default_column(), tray_spacing=inches * INCH)
+    with pytest.raises(TrajoptError, match=rf"spacing {inches:.1f} in .* supported range 20-26 in"):
+        ManwayScene.from_column(column).check_column(column, 0)
+
+
+@pytest.mark.parametrize("inches", [20.0, 26.0])
+def test_the_ends_of_the_supported_range_are_accepted(inches: float) -> None:
+    column = dataclasses.replace(default_column(), tray_spacing=inches * INCH)
+    ManwayScene.from_column(column).check_column(column, 0)
 
 
 def test_phase_validation_names_the_problem() -> None:

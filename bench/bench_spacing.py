@@ -1,0 +1,46 @@
+"""The supported tray spacings (``trajopt.scene.SUPPORTED_TRAY_SPACING``): the library built
+from scratch and verified in MuJoCo for columns that differ from the default only in their
+tray spacing, 20, 22 and 26 in (each as ``make library COLUMN=FILE`` would, into a
+temporary directory): per entry its solve time, IPOPT iterations and the verdict of every
+(entry, tray) play."""
+
+from __future__ import annotations
+
+import dataclasses
+import tempfile
+from pathlib import Path
+
+from models import INCH, RobotModel, default_column
+from player.verification.verify import verify_library
+from trajopt.build import build_library
+
+SPACINGS = (20.0, 22.0, 26.0)  # [in]
+
+
+def _figure(value: float, unit: str, note: str) -> dict:
+    return {"value": float(value), "unit": unit, "note": note}
+
+
+def run() -> dict[str, dict]:
+    figures: dict[str, dict] = {}
+    robot = RobotModel()
+    for inches in SPACINGS:
+        column = dataclasses.replace(default_column(), tray_spacing=inches * INCH)
+        tag = f"spacing_{inches:.0f}in"
+        with tempfile.TemporaryDirectory() as folder:
+            directory = Path(folder)
+            rows, _ = build_library(column, directory)
+            results = verify_library(robot, column, directory)
+        for row in rows:
+            figures[f"{tag}_{row.name}_solve_time"] = _figure(
+                row.solve_time, "s", f"IPOPT {row.status}, max violation {row.max_violation:.1e}"
+            )
+            figures[f"{tag}_{row.name}_iterations"] = _figure(row.iterations, "-", "IPOPT")
+            plays = [r.verdict for r in results if r.verdict.entry == row.name]
+            failed = "; ".join(f"tray {v.tray}: {', '.join(v.failed)}" for v in plays if v.failed)
+            figures[f"{tag}_{row.name}_verified"] = _figure(
+                sum(v.passed for v in plays),
+                "-",
+                f"of {len(plays)} trays passed verify" + (f" ({failed})" if failed else ""),
+            )
+    return figures

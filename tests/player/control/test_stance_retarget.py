@@ -1,0 +1,142 @@
+"""Stance-leg retargeting: the planned base over the feet where they are measured."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from models.robot_description import FOOT_RADIUS
+from player.control.exceptions import ControlError
+from player.control.stance_retarget import RetargetConfig, StanceRetarget
+
+FEET = ("FL_foot", "FR_foot", "RL_foot", "RR_foot")
+ALL_STANCE = np.ones(5, dtype=bool)
+
+
+def feet_in_world(robot, q):
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    return np.array([data.oMf[robot.frame_id(f)].translation for f in FEET])
+
+
+def moved(q, shift, yaw):
+    """q with its base moved by ``shift`` [m] and turned by ``yaw`` [rad] about world z, the
+    joints unchanged (so the feet move with it)."""
+    out = q.copy()
+    out[:3] += shift
+    turn = pin.Quaternion(pin.utils.rpyToMatrix(0.0, 0.0, yaw))
+    out[3:7] = (turn * pin.Quaternion(q[3:7])).coeffs()
+    return out
+
+
+@pytest.fixture
+def planned(robot):
+    return robot.standing_configuration()
+
+
+def test_no_offset_no_correction(robot, planned):
+    retarget = StanceRetarget(robot)
+    q_d = planned.copy()
+    for _ in range(500):
+        retarget.apply(planned, q_d, ALL_STANCE, 0.001)
+    np.testing.assert_allclose(q_d, planned, atol=1e-9)
+    np.testing.assert_allclose(retarget.offsets, 0.0, atol=1e-12)
+
+
+def test_full_weight_puts_planned_base_over_measured_feet(robot, planned):
+    """After ``blend`` the stance legs' references, under the planned base, reach the feet
+    where the measured (offset) robot has them: 2 cm, 1.5 cm and 5 deg off."""
+    config = RetargetConfig(blend=0.1)
+    retarget = StanceRetarget(robot, config)
+    measured = moved(planned, np.array([0.02, -0.015, 0.0]), np.deg2rad(5.0))
+    for _ in range(100):
+        q_d = planned.copy()
+        retarget.apply(measured, q_d, ALL_STANCE, 0.001)
+    np.testing.assert_allclose(retarget.weights, 1.0)
+    np.testing.assert_allclose(q_d[:7], planned[:7])  # the base stays the plan's
+    np.testing.assert_allclose(feet_in_world(robot, q_d), feet_in_world(robot, measured), atol=1e-9)
+    assert np.all(retarget.offsets > 0.005)
+
+
+def test_correction_fades_in_and_out(robot, planned):
+    config = RetargetConfig(blend=0.1, swing=False)  # the swing leg plays the plan
+    retarget = StanceRetarget(robot, config)
+    measured = moved(planned, np.array([0.01, 0.0, 0.0]), 0.0)
+    fl = robot.joint_q_index("FL_thigh_joint")
+    changes = []
+    for tick in range(300):
+        stance = ALL_STANCE.copy()
+        stance[0] = tick < 150  # FL lifts off at tick 150
+        q_d = planned.copy()
+        retarget.apply(measured, q_d, stance, 0.001)
+        changes.append(q_d[fl] - planned[fl])
+    changes = np.abs(changes)
+    full = changes[120]
+    assert full > 1e-3
+    np.testing.assert_allclose(changes[49], 0.5 * full, rtol=1e-6)  # half way in
+    np.testing.assert_allclose(changes[199], 0.5 * full, rtol=1e-6)  # half way out
+    assert changes[260] == 0.0
+    assert np.all(np.diff(changes[:100]) > 0.0)
+
+
+def test_swing_leg_keeps_the_plan_without_swing_tracking(robot, planned):
+    retarget = StanceRetarget(robot, RetargetConfig(swing=False))
+    measured = moved(planned, np.array([0.01, 0.01, 0.0]), 0.0)
+    stance = np.array([True, True, True, False, False])
+    q_d = planned.copy()
+    for _ in range(400):
+        q_d = planned.copy()
+        retarget.apply(measured, q_d, stance, 0.001)
+    rr = robot.joint_q_index("RR_hip_joint")
+    np.testing.assert_array_equal(q_d[rr : rr + 3], planned[rr : rr + 3])
+    assert retarget.offsets[3] == 0.0
+
+
+def test_a_foot_far_from_its_plan_is_a_control_error(robot, planned):
+    retarget = StanceRetarget(robot, RetargetConfig(max_correction=0.05))
+    measured = moved(planned, np.array([0.06, 0.0, 0.0]), 0.0)
+    with pytest.raises(ControlError, match="stance foot FL starts 0.060 m from its planned place"):
+        retarget.apply(measured, planned.copy(), ALL_STANCE, 0.001)
+
+
+@pytest.mark.parametrize("field, value", [("blend", 0.0), ("max_correction", -1.0)])
+def test_bad_config(field, value):
+    with pytest.raises(ValueError, match=field):
+        RetargetConfig(**{field: value})
+
+
+def test_a_stance_foot_is_followed_as_its_ball_rolls(robot, planned):
+    """The plan turns the calves by pitching the base 0.1 rad about world y with the joints
+    unchanged: each ball rolls r * 0.1 along +x, and the legs reach for it there."""
+    retarget = StanceRetarget(robot, RetargetConfig(blend=0.001))
+    retarget.apply(planned, planned.copy(), ALL_STANCE, 0.001)  # latched, no offset
+    pitched = planned.copy()
+    pitched[3:7] = pin.Quaternion(pin.utils.rpyToMatrix(0.0, 0.1, 0.0)).coeffs()
+    q_d = pitched.copy()
+    retarget.apply(pitched, q_d, ALL_STANCE, 0.001)
+    expected = feet_in_world(robot, pitched) + np.array([FOOT_RADIUS * 0.1, 0.0, 0.0])
+    np.testing.assert_allclose(feet_in_world(robot, q_d), expected, atol=1e-9)
+    q_d = pitched.copy()
+    StanceRetarget(robot, RetargetConfig(blend=0.001, rolling=False)).apply(
+        pitched, q_d, ALL_STANCE, 0.001
+    )
+    np.testing.assert_allclose(feet_in_world(robot, q_d), feet_in_world(robot, pitched), atol=1e-9)
+
+
+def test_a_swing_foot_is_placed_in_the_world_from_the_measured_base(robot, planned):
+    """The measured base sags 2 cm and pitches 0.05 rad: the swing leg's reference brings
+    the foot back near where the plan has it in the world (one damped least-squares step
+    from the plan's joints), from where the base really is."""
+    retarget = StanceRetarget(robot, RetargetConfig(blend=0.001))
+    measured = planned.copy()
+    measured[2] -= 0.02
+    measured[3:7] = pin.Quaternion(pin.utils.rpyToMatrix(0.0, 0.05, 0.0)).coeffs()
+    stance = np.array([True, True, True, False, False])
+    q_d = planned.copy()
+    retarget.apply(measured, q_d, stance, 0.001)
+    reached = measured.copy()
+    rr = robot.joint_q_index("RR_hip_joint")
+    reached[rr : rr + 3] = q_d[rr : rr + 3]
+    goal = feet_in_world(robot, planned)[3]
+    before = np.linalg.norm(feet_in_world(robot, measured)[3] - goal)
+    after = np.linalg.norm(feet_in_world(robot, reached)[3] - goal)
+    assert before > 0.01 and after < 0.2 * before
