@@ -270,7 +270,10 @@ def build_transition_problem(
                 height = 0 if phase.surface_of(c) == "upper" else -spacing
                 opti.subject_to(point[2] == height)
                 if phase.surface_of(c) == "upper":
-                    opti.subject_to(point[0] <= -half_width - cfg.edge_margin)
+                    # the ready stance (the first of a free start) keeps a wider margin: the
+                    # walked approach may start the motion turned and pushed toward the hole
+                    margin = cfg.ready_edge_margin if p == 0 and start_mode == "ready" else 0.0
+                    opti.subject_to(point[0] <= -half_width - max(cfg.edge_margin, margin))
                 else:
                     opti.subject_to(
                         opti.bounded(

@@ -24,6 +24,10 @@ class CollocationConfig:
         collision_checks: [-] points inside each interval (besides its knots) where the
             interpolated motion is checked for collisions.
         edge_margin: [m] distance of upper-plate stance points behind the hole's edge.
+        ready_edge_margin: [m] the same for the ready stance (the first of *down*, the last
+            of *up*): the start tolerance pushes a foot up to 2 cm forward plus 1.1 cm for
+            5 deg of yaw, and at 3 cm a start 1 cm forward and 2 deg turned let *up* end
+            with a front foot on the edge.
         axle_tilt_max: [-] bound on |world z of the wheel axle| (axle kept horizontal).
         fork_tilt_max: [-] the fork's x axis keeps ``z <= -fork_tilt_max`` (points down).
         base_speed_max: [m/s] bound on each base linear velocity component.
@@ -55,6 +59,7 @@ class CollocationConfig:
     collision_checks: int = 2
     far_wall_height: float = 0.5
     edge_margin: float = 0.03
+    ready_edge_margin: float = 0.065
     axle_tilt_max: float = 0.05
     fork_tilt_max: float = 0.5
     base_speed_max: float = 1.0

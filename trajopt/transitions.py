@@ -17,9 +17,10 @@ base level, heading +x, y = 0, the wheel on the plate ahead (the arm in contact)
 pose is the last knot of the file. *up* is the reverse climb: it starts exactly at the end
 of *down* and ends exactly at the start of *down* (but for the free wheel angle).
 In the committed library (``library.load(name).metadata.notes`` has them), *down* starts
-with the base at (-0.322, 0, 0.223) m of the transition frame, level, and ends at
-(0.128, 0, -0.307) m, level, standing on the lower plate with the wheel on it ahead; each
-takes 10.6 s (the wheel touches down at 3.31 s, after a 40 ms approach).
+with the base at (-0.353, 0, 0.238) m of the transition frame, level (its feet 6.5 cm
+behind the hole's edge, ``CollocationConfig.ready_edge_margin``), and ends at
+(0.110, 0, -0.294) m, level, standing on the lower plate with the wheel on it ahead; each
+takes 10.9 s (the wheel touches down at 3.42 s, after a 40 ms approach).
 
 Phases of *down* (F = front feet, R = rear feet, W = wheel):
 

@@ -69,12 +69,22 @@ class RetargetConfig:
         rolling: follow the foot ball as it rolls on the plate while the plan turns its calf
             (the library's plans hold each ball's centre still, which a ball on a plate
             cannot do without sliding; the rolling carried *up*'s base 3-4 cm).
-        swing: place each swing foot at its planned place in the world from the
+        swing: keep each swing foot at its planned height in the world from the
             measured base (else a swing leg plays the plan's joints, and a base that sags
             or pitches takes the foot with it: *up*'s rear feet touched the upper plate
-            0.12 s early, 3 cm low). The step is a damped least-squares one from the
-            plan's joints, so a tucked leg near its singularity takes what it can.
+            0.12 s early, 3 cm low). Height only: correcting the horizontal place too
+            made a tucked front leg's hip demand 1.4 times its torque limit for 0.1 s
+            after a start 2 deg off. The step is a damped least-squares one from the
+            plan's joints, so a leg near its singularity takes what it can.
         swing_damping: [m] the damped least squares' lambda.
+        swing_step_max: [rad] largest joint change of a swing leg's correction.
+        rate_max: [rad/s] fastest change of any leg's correction: a front leg tucked near
+            its singularity swung its hip's correction so fast that the PD demanded twice
+            the hip's torque limit for 0.2 s (damping alone did not prevent it; capping
+            the correction at 0.1 rad instead let *up*'s rear feet land 50 ms early).
+        wheel: while the wheel is on its plate, turn the arm's yaw to keep it where it
+            stood (a start turned by 2 deg put it 2 cm aside, and the base brought back
+            to the plan dragged it along its axle: torques over the limits for 0.09 s).
     """
 
     blend: float = 0.3
@@ -82,6 +92,9 @@ class RetargetConfig:
     rolling: bool = True
     swing: bool = True
     swing_damping: float = 0.02
+    swing_step_max: float = 0.3
+    rate_max: float = 2.0
+    wheel: bool = True
 
     def __post_init__(self) -> None:
         if not self.blend > 0.0:
@@ -129,6 +142,11 @@ class StanceRetarget:
                 raise ValueError(f"leg {leg}: its joints are not consecutive in q")
         self.weights = np.zeros(len(self.legs))
         self.offsets = np.zeros(len(self.legs))
+        model = robot.model
+        self._model, self._data = model, model.createData()
+        self._yaw_joint = model.getJointId("arm_yaw_joint")
+        self._yaw_q = robot.joint_q_index("arm_yaw_joint")
+        self._wheel_frame = robot.frame_id(rd.WHEEL_CONTACT_FRAME)
         self.reset()
 
     def reset(self) -> None:
@@ -141,6 +159,10 @@ class StanceRetarget:
         self._frozen = [(0.0, 0.0, 0.0) for _ in range(n)]
         self._offsets_xy = [(0.0, 0.0) for _ in range(n)]
         self._touchdown_turn = [np.eye(3) for _ in range(n)]
+        self._wheel_mode = ""
+        self._wheel_offset = np.zeros(3)
+        self._wheel_weight = 0.0
+        self._wheel_frozen = self._wheel_applied = 0.0
 
     def apply(self, q: np.ndarray, q_desired: np.ndarray, stance: np.ndarray, dt: float) -> None:
         """Rewrite the leg joints of ``q_desired`` (nq,) in place for measured ``q`` (nq,).
@@ -148,7 +170,8 @@ class StanceRetarget:
         Args:
             q: measured configuration, world frame (pinocchio conventions).
             q_desired: the trajectory's configuration at this tick, world frame.
-            stance: (>= 4,) bool, the plan's contacts (feet first, ``LEG_NAMES`` order).
+            stance: (5,) bool, the plan's contacts in ``library.CONTACT_NAMES`` order (the
+                feet in ``LEG_NAMES`` order, then the wheel).
             dt: [s] tick period.
 
         Raises:
@@ -186,13 +209,11 @@ class StanceRetarget:
                 ty = ay + rd_[1] * ox + rd_[4] * oy
                 tz = az + rd_[2] * ox + rd_[5] * oy
             elif mode == "swing":
-                # the planned foot in the world, seen from the measured base
-                wx = base_d[0] + rd_[0] * ax + rd_[1] * ay + rd_[2] * az - base_m[0]
-                wy = base_d[1] + rd_[3] * ax + rd_[4] * ay + rd_[5] * az - base_m[1]
-                wz = base_d[2] + rd_[6] * ax + rd_[7] * ay + rd_[8] * az - base_m[2]
-                tx = rm[0] * wx + rm[3] * wy + rm[6] * wz
-                ty = rm[1] * wx + rm[4] * wy + rm[7] * wz
-                tz = rm[2] * wx + rm[5] * wy + rm[8] * wz
+                # how far below its planned height (world z) the foot is carried by the
+                # measured base, as a move in the measured base's frame
+                low = base_d[2] + rd_[6] * ax + rd_[7] * ay + rd_[8] * az
+                low -= base_m[2] + rm[6] * ax + rm[7] * ay + rm[8] * az
+                tx, ty, tz = ax + rm[6] * low, ay + rm[7] * low, az + rm[8] * low
             if mode == "plan":
                 live = (0.0, 0.0, 0.0)
             elif mode == "swing":  # small, and a tucked leg is near its singularity
@@ -203,16 +224,49 @@ class StanceRetarget:
                 except UnreachableFootError as error:
                     raise ControlError(f"retargeting stance leg {leg.name}: {error}") from error
                 live = (target[0] - planned[0], target[1] - planned[1], target[2] - planned[2])
-            f = self._frozen[leg_i]
+            f, before = self._frozen[leg_i], self._applied[leg_i]
+            most = self.config.rate_max * dt
             applied = (
-                f[0] + w * (live[0] - f[0]),
-                f[1] + w * (live[1] - f[1]),
-                f[2] + w * (live[2] - f[2]),
+                before[0] + min(max(f[0] + w * (live[0] - f[0]) - before[0], -most), most),
+                before[1] + min(max(f[1] + w * (live[1] - f[1]) - before[1], -most), most),
+                before[2] + min(max(f[2] + w * (live[2] - f[2]) - before[2], -most), most),
             )
             self._applied[leg_i] = applied
             q_desired[i] = planned[0] + applied[0]
             q_desired[i + 1] = planned[1] + applied[1]
             q_desired[i + 2] = planned[2] + applied[2]
+        if self.config.wheel:
+            self._wheel(q, q_desired, bool(stance[len(self.legs)]), step)
+
+    def _wheel(self, q: np.ndarray, q_desired: np.ndarray, rolling: bool, step: float) -> None:
+        """Turn the arm's yaw so the wheel, while the plan has it on its plate, stays where
+        it stood when its contact began (its latched world offset from the plan), against
+        the base the stance legs bring back to the plan: the wheel cannot slide along its
+        axle. Only the offset across the arm is taken out (about the yaw axis); along it
+        the wheel rolls."""
+        mode = "contact" if rolling else "free"
+        model, data = self._model, self._data
+        if mode != self._wheel_mode:
+            self._wheel_mode = mode
+            self._wheel_frozen = self._wheel_applied
+            self._wheel_weight = 0.0
+            if mode == "contact":
+                pin.framesForwardKinematics(model, data, q)
+                measured = data.oMf[self._wheel_frame].translation.copy()
+                pin.framesForwardKinematics(model, data, q_desired)
+                self._wheel_offset = measured - data.oMf[self._wheel_frame].translation
+                self._wheel_offset[2] = 0.0
+        w = self._wheel_weight = min(1.0, self._wheel_weight + step)
+        live = 0.0
+        if mode == "contact":
+            pin.framesForwardKinematics(model, data, q_desired)
+            joint = data.oMi[self._yaw_joint]
+            axis = joint.rotation[:, 2]
+            arm = data.oMf[self._wheel_frame].translation - joint.translation
+            across = arm - float(arm @ axis) * axis
+            live = float(np.cross(across, self._wheel_offset) @ axis) / float(across @ across)
+        self._wheel_applied = self._wheel_frozen + w * (live - self._wheel_frozen)
+        q_desired[self._yaw_q] += self._wheel_applied
 
     def _damped_step(
         self,
@@ -226,6 +280,9 @@ class StanceRetarget:
         jacobian = np.array(leg.jacobian(leg.points(*angles))).T  # (3, 3) columns dp/dq
         damping = self.config.swing_damping**2 * np.eye(3)
         step = jacobian.T @ np.linalg.solve(jacobian @ jacobian.T + damping, np.array(move))
+        largest = float(np.max(np.abs(step)))
+        if largest > self.config.swing_step_max:  # a tucked leg: take what it can
+            step *= self.config.swing_step_max / largest
         return float(step[0]), float(step[1]), float(step[2])
 
     def _rolled(

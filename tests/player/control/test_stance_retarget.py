@@ -107,7 +107,7 @@ def test_bad_config(field, value):
 def test_a_stance_foot_is_followed_as_its_ball_rolls(robot, planned):
     """The plan turns the calves by pitching the base 0.1 rad about world y with the joints
     unchanged: each ball rolls r * 0.1 along +x, and the legs reach for it there."""
-    retarget = StanceRetarget(robot, RetargetConfig(blend=0.001))
+    retarget = StanceRetarget(robot, RetargetConfig(blend=0.001, rate_max=1e9))
     retarget.apply(planned, planned.copy(), ALL_STANCE, 0.001)  # latched, no offset
     pitched = planned.copy()
     pitched[3:7] = pin.Quaternion(pin.utils.rpyToMatrix(0.0, 0.1, 0.0)).coeffs()
@@ -116,17 +116,17 @@ def test_a_stance_foot_is_followed_as_its_ball_rolls(robot, planned):
     expected = feet_in_world(robot, pitched) + np.array([FOOT_RADIUS * 0.1, 0.0, 0.0])
     np.testing.assert_allclose(feet_in_world(robot, q_d), expected, atol=1e-9)
     q_d = pitched.copy()
-    StanceRetarget(robot, RetargetConfig(blend=0.001, rolling=False)).apply(
+    StanceRetarget(robot, RetargetConfig(blend=0.001, rate_max=1e9, rolling=False)).apply(
         pitched, q_d, ALL_STANCE, 0.001
     )
     np.testing.assert_allclose(feet_in_world(robot, q_d), feet_in_world(robot, pitched), atol=1e-9)
 
 
-def test_a_swing_foot_is_placed_in_the_world_from_the_measured_base(robot, planned):
+def test_a_swing_foot_keeps_its_planned_height_from_the_measured_base(robot, planned):
     """The measured base sags 2 cm and pitches 0.05 rad: the swing leg's reference brings
-    the foot back near where the plan has it in the world (one damped least-squares step
+    the foot back near its planned height in the world (one damped least-squares step
     from the plan's joints), from where the base really is."""
-    retarget = StanceRetarget(robot, RetargetConfig(blend=0.001))
+    retarget = StanceRetarget(robot, RetargetConfig(blend=0.001, rate_max=1e9))
     measured = planned.copy()
     measured[2] -= 0.02
     measured[3:7] = pin.Quaternion(pin.utils.rpyToMatrix(0.0, 0.05, 0.0)).coeffs()
@@ -136,7 +136,52 @@ def test_a_swing_foot_is_placed_in_the_world_from_the_measured_base(robot, plann
     reached = measured.copy()
     rr = robot.joint_q_index("RR_hip_joint")
     reached[rr : rr + 3] = q_d[rr : rr + 3]
-    goal = feet_in_world(robot, planned)[3]
-    before = np.linalg.norm(feet_in_world(robot, measured)[3] - goal)
-    after = np.linalg.norm(feet_in_world(robot, reached)[3] - goal)
+    goal = feet_in_world(robot, planned)[3, 2]
+    before = abs(feet_in_world(robot, measured)[3, 2] - goal)
+    after = abs(feet_in_world(robot, reached)[3, 2] - goal)
     assert before > 0.01 and after < 0.2 * before
+
+
+def wheel_in_world(robot, q):
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    return data.oMf[robot.frame_id("wheel_contact")].translation.copy()
+
+
+def test_the_wheel_is_kept_where_it_stood_across_the_arm(robot, planned):
+    """The measured arm is turned 0.03 rad from the plan, the wheel on its plate: the arm
+    yaw's reference turns with it, so the wheel is not dragged along its axle; with the
+    wheel off its plate the plan's yaw is played."""
+    yaw = robot.joint_q_index("arm_yaw_joint")
+    measured = planned.copy()
+    measured[yaw] += 0.03
+    retarget = StanceRetarget(robot, RetargetConfig(blend=0.001, rate_max=1e9))
+    q_d = planned.copy()
+    retarget.apply(measured, q_d, ALL_STANCE, 0.001)
+    assert q_d[yaw] - planned[yaw] == pytest.approx(0.03, rel=0.05)
+    moved = np.linalg.norm(wheel_in_world(robot, q_d)[:2] - wheel_in_world(robot, measured)[:2])
+    before = np.linalg.norm(
+        wheel_in_world(robot, planned)[:2] - wheel_in_world(robot, measured)[:2]
+    )
+    assert moved < 0.1 * before
+    free = ALL_STANCE.copy()
+    free[4] = False
+    for _ in range(3):
+        q_d = planned.copy()
+        retarget.apply(measured, q_d, free, 0.001)
+    assert q_d[yaw] == pytest.approx(planned[yaw], abs=1e-12)
+
+
+def test_no_correction_changes_faster_than_its_rate_limit(robot, planned):
+    config = RetargetConfig(blend=0.001, rate_max=2.0)
+    retarget = StanceRetarget(robot, config)
+    measured = moved(planned, np.array([0.02, 0.0, 0.0]), 0.0)
+    previous = planned.copy()
+    steps = []
+    for _ in range(200):
+        q_d = planned.copy()
+        retarget.apply(measured, q_d, ALL_STANCE, 0.001)
+        steps.append(np.abs(q_d[7:19] - previous[7:19]).max())
+        previous = q_d
+    assert max(steps) <= 2.0 * 0.001 + 1e-12
+    assert steps[-1] < 1e-9  # it got there

@@ -18,12 +18,12 @@ from player.verification.criteria import VerifyCriteria, judge
 pytestmark = pytest.mark.slow
 DEG = np.pi / 180.0
 # (forward [m], left [m], yaw [rad]) in the frame of the motion's heading: the corners of
-# the tolerance box where both offsets add up, and each axis alone at its bound
+# the box the walked approach leaves (1 cm, 2 deg), where the offsets add up
 OFFSETS = (
-    (0.02, 0.02, 5 * DEG),
-    (-0.02, -0.02, -5 * DEG),
-    (0.02, -0.02, 0.0),
-    (0.0, 0.0, -5 * DEG),
+    (0.01, 0.01, 2 * DEG),
+    (0.01, -0.01, -2 * DEG),
+    (-0.01, 0.01, -2 * DEG),
+    (-0.01, -0.01, 2 * DEG),
 )
 ENTRIES = ("down", "up")
 
@@ -49,7 +49,8 @@ def test_an_offset_start_passes_every_criterion(outcomes, name, offset):
 def test_a_start_beyond_the_tolerance_does_not_move_the_robot():
     robot, column = RobotModel(), default_column()
     bound = PlaybackConfig().start_tolerance.position
-    outcome = play_transition(robot, column, "down", 0, start_offset=(bound + 0.01, 0.0, 0.0))
+    # backwards, onto solid plate (forwards the front feet would stand over the hole)
+    outcome = play_transition(robot, column, "down", 0, start_offset=(-bound - 0.01, 0.0, 0.0))
     assert "beyond the start tolerance" in outcome.fault
     assert "re-approach" in outcome.fault
     # the runner held the measured stance: the robot is still on the upper plate

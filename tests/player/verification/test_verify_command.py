@@ -1,7 +1,8 @@
 """``python -m player verify``: each entry played at each tray, judged, the verdict recorded.
 
-One physics episode per (entry, tray), run once for the module: *down* through tray 0's
-manway and, turned, through tray 1's (which fell before the heading was chosen per tray).
+One physics episode per (entry, tray), run once for the module: *down* and *up* through
+tray 0's manway and, turned, through tray 1's (*down* fell there before the heading was
+chosen per tray).
 """
 
 from __future__ import annotations
@@ -21,15 +22,16 @@ from player.verification.criteria import VerifyCriteria, judge
 @pytest.fixture(scope="module")
 def verified(tmp_path_factory):
     directory = tmp_path_factory.mktemp("library")
-    shutil.copy(library.DATA_DIR / "down.npz", directory / "down.npz")
-    code = main(["verify", "--library", str(directory), "--only", "down"])
+    for name in ("down", "up"):
+        shutil.copy(library.DATA_DIR / f"{name}.npz", directory / f"{name}.npz")
+    code = main(["verify", "--library", str(directory)])
     return code, verdicts.read(directory), directory
 
 
 @pytest.mark.slow
 def test_down_lands_standing_on_the_next_tray_through_both_manways(verified):
     _, recorded, _ = verified
-    by_tray = {v.tray: v for v in recorded}
+    by_tray = {v.tray: v for v in recorded if v.entry == "down"}
     assert sorted(by_tray) == [0, 1]
     assert by_tray[0].turned is False and by_tray[1].turned is True
     for verdict in by_tray.values():
@@ -55,8 +57,20 @@ def test_the_verdicts_are_the_criteria_applied_and_the_exit_code_follows(verifie
             and m["fault"] == 0.0
         )
         assert verdict.passed == expected and verdict.passed == (not verdict.failed)
-        assert verdict.file_hash == verdicts.file_hash(directory / "down.npz")
+        assert verdict.file_hash == verdicts.file_hash(directory / f"{verdict.entry}.npz")
     assert code == (0 if all(v.passed for v in recorded) else 1)
+
+
+@pytest.mark.slow
+def test_the_committed_library_passes_at_every_tray(verified):
+    """down from tray 0 and tray 1, up back to tray 1 and tray 0: the three-tray mission's
+    transitions all pass every criterion, and the command says so with exit 0."""
+    code, recorded, _ = verified
+    assert sorted((v.entry, v.tray) for v in recorded) == [
+        ("down", 0), ("down", 1), ("up", 0), ("up", 1)
+    ]  # fmt: skip
+    assert [v.failed for v in recorded if not v.passed] == []
+    assert code == 0
 
 
 def _outcome(**changes) -> TransitionOutcome:

@@ -1,0 +1,51 @@
+"""Another supported tray spacing end to end: the library built from scratch for a column
+20 in apart (the default is 22 in) and verified in MuJoCo, both directions at every tray,
+through the two commands ``make library COLUMN=FILE`` runs.
+
+One build (about 4 minutes on two cores) and four physics episodes, once for the module.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from library import verdicts
+from models.column import DEFAULT_COLUMN_FILE, load_column
+from player.__main__ import main as player_main
+from trajopt.__main__ import main as trajopt_main
+
+pytestmark = pytest.mark.slow
+SPACING = "20 in"
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("spacing")
+    text = DEFAULT_COLUMN_FILE.read_text()
+    assert 'tray_spacing = "22 in"' in text
+    column_file = folder / "column.toml"
+    column_file.write_text(text.replace('tray_spacing = "22 in"', f'tray_spacing = "{SPACING}"'))
+    library_dir = folder / "library"
+    build_code = trajopt_main(["build", "--column", str(column_file), "--out", str(library_dir)])
+    verify_code = player_main(
+        ["verify", "--column", str(column_file), "--library", str(library_dir)]
+    )
+    return load_column(column_file), library_dir, build_code, verify_code
+
+
+def test_both_transitions_are_built(built):
+    column, library_dir, build_code, _ = built
+    assert column.tray_spacing == pytest.approx(0.508)
+    assert build_code == 0
+    assert sorted(p.name for p in library_dir.glob("*.npz")) == ["down.npz", "up.npz"]
+
+
+def test_both_pass_verify_at_every_tray(built):
+    _, library_dir, _, verify_code = built
+    recorded = verdicts.read(library_dir)
+    assert sorted((v.entry, v.tray) for v in recorded) == [
+        ("down", 0), ("down", 1), ("up", 0), ("up", 1)
+    ]  # fmt: skip
+    assert [v.failed for v in recorded if not v.passed] == []
+    assert all(v.geometry["tray_spacing"] == pytest.approx(0.508) for v in recorded)
+    assert verify_code == 0
