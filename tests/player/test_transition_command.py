@@ -39,7 +39,11 @@ def test_up_is_played_unverified_when_allowed_and_logged(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     log = tmp_path / "up.mcap"
-    assert main(["transition", "up", "--log", str(log), "--allow-unverified"]) == 0
+    unverified = tmp_path / "library"  # the committed file without its verdicts
+    unverified.mkdir()
+    shutil.copy(library.DATA_DIR / "up.npz", unverified / "up.npz")
+    args = ["transition", "up", "--library", str(unverified), "--log", str(log)]
+    assert main([*args, "--allow-unverified"]) == 0
     out = capsys.readouterr().out
     assert "trunk touched a plate: no" in out and "UNVERIFIED" in out
     records = read_log(log)

@@ -26,7 +26,8 @@ from trajopt.solve import SolverConfig, max_violation, set_guess
 from trajopt.transitions import transition_specs
 
 pytestmark = pytest.mark.slow
-RESOLUTION = 0.75  # [-] as `--coarse`: 16 intervals (the library: 21); at 0.5 the NLP stalls
+RESOLUTION = 1.0  # [-] the library's own (21 intervals): at 3/4 (`--coarse`) the fine stage stalled
+# with the ready stance's wider edge margin (22 min in CI), and the full one solves in ~160 s
 TOLERANCE = 1e-6  # [SI] constraint violation accepted at the solution
 FORCE_TOLERANCE = 1e-4  # [N] forces are NLP variables scaled by m g ~ 160 N
 

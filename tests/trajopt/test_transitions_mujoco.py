@@ -21,10 +21,10 @@ from player.trials import play_transition
 
 pytestmark = pytest.mark.slow
 
-FEET_ON_PLATE = 0.003  # [m] README: feet within 2 mm of the plate; 1 mm allowance
-BASE_FROM_PLAN = 0.05  # [m] README: base within 4.4 cm of the plan
-LEVEL = 0.03  # [rad] README: level (measured roll, pitch <= 0.02 rad)
-TORQUE_RATIO = 0.55  # [-] README: demanded torque at most 0.51 of the limits, before clipping
+FEET_ON_PLATE = 0.003  # [m] README: feet within 2.3 mm of the plate; 0.7 mm allowance
+BASE_FROM_PLAN = 0.02  # [m] README: base within 1.6 cm of the plan
+LEVEL = 0.04  # [rad] README: level (measured roll, pitch <= 0.031 rad)
+TORQUE_RATIO = 0.6  # [-] README: demanded torque at most 0.56 of the limits, before clipping
 
 
 @pytest.fixture(scope="module")
