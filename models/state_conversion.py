@@ -13,6 +13,7 @@ import mujoco
 import numpy as np
 
 from models.robot_model import RobotModel
+from models.rotations import rotation_from_xyzw
 
 
 @dataclass(frozen=True, slots=True)
@@ -89,7 +90,7 @@ class StateConversion:
     def v_to_qvel(self, v: np.ndarray, q: np.ndarray) -> np.ndarray:
         """pinocchio v -> MuJoCo qvel."""
         qvel = np.empty_like(v)
-        qvel[:3] = _rotation_from_xyzw(q[3:7]) @ v[:3]
+        qvel[:3] = rotation_from_xyzw(q[3:7]) @ v[:3]
         qvel[3:6] = v[3:6]
         qvel[6 + self.mj_of_pin] = v[6:]
         return qvel
@@ -99,21 +100,6 @@ class StateConversion:
         out = np.empty_like(values)
         out[self.mj_of_pin] = values
         return out
-
-
-def _rotation_from_xyzw(quat: np.ndarray) -> np.ndarray:
-    x, y, z, w = (float(c) for c in quat)
-    scale = 2.0 / (x * x + y * y + z * z + w * w)  # also normalises the quaternion
-    xx, yy, zz = scale * x * x, scale * y * y, scale * z * z
-    xy, xz, yz = scale * x * y, scale * x * z, scale * y * z
-    wx, wy, wz = scale * w * x, scale * w * y, scale * w * z
-    return np.array(
-        [
-            [1.0 - yy - zz, xy - wz, xz + wy],
-            [xy + wz, 1.0 - xx - zz, yz - wx],
-            [xz - wy, yz + wx, 1.0 - xx - yy],
-        ]
-    )
 
 
 def _rotate_to_body(quat: np.ndarray, vector: np.ndarray) -> tuple[float, float, float]:

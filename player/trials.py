@@ -17,6 +17,7 @@ import library
 from models.column import ColumnGeometry
 from models.contact_points import contact_points_in_world
 from models.robot_model import RobotModel
+from models.rotations import yaw_from_xyzw
 from player.backends import MujocoBackend
 from player.behaviours import PlaybackConfig, PlayTrajectory
 from player.behaviours.transition_outcome import ContactMonitor, TransitionOutcome
@@ -129,7 +130,7 @@ def offset_configuration(q: np.ndarray, offset: tuple[float, float, float]) -> n
     """``q`` (nq,) with its base moved ``offset`` = (forward [m], left [m], yaw [rad]) in the
     frame of its heading and turned by the yaw about world z; joints unchanged."""
     forward, left, yaw = offset
-    heading = float(np.arctan2(*_heading_axis(q)[::-1]))
+    heading = yaw_from_xyzw(q[3:7])
     c, s = np.cos(heading), np.sin(heading)
     out = q.copy()
     out[0] += c * forward - s * left
@@ -137,8 +138,3 @@ def offset_configuration(q: np.ndarray, offset: tuple[float, float, float]) -> n
     turn = pin.Quaternion(pin.utils.rpyToMatrix(0.0, 0.0, yaw))
     out[3:7] = (turn * pin.Quaternion(q[3:7])).normalized().coeffs()
     return out
-
-
-def _heading_axis(q: np.ndarray) -> np.ndarray:
-    """(x, y) of the base's forward axis in the world."""
-    return pin.Quaternion(q[3:7]).toRotationMatrix()[:2, 0]

@@ -272,8 +272,10 @@ def build_transition_problem(
                 if phase.surface_of(c) == "upper":
                     # the ready stance (the first of a free start) keeps a wider margin: the
                     # walked approach may start the motion turned and pushed toward the hole
-                    margin = cfg.ready_edge_margin if p == 0 and start_mode == "ready" else 0.0
-                    opti.subject_to(point[0] <= -half_width - max(cfg.edge_margin, margin))
+                    margin = cfg.edge_margin
+                    if p == 0 and start_mode == "ready":
+                        margin = max(margin, cfg.ready_edge_margin)
+                    opti.subject_to(point[0] <= -half_width - margin)
                 else:
                     opti.subject_to(
                         opti.bounded(

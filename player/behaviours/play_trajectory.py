@@ -27,6 +27,7 @@ import numpy as np
 import library
 from models.column import ColumnGeometry
 from models.robot_model import RobotModel
+from models.rotations import yaw_from_xyzw
 from player.behaviours.base import Behaviour, Status
 from player.control import JointGains, TransitionController
 from player.control.stance_retarget import RetargetConfig, StanceRetarget
@@ -140,7 +141,7 @@ class PlayTrajectory(Behaviour):
         base of ``q`` (nq,) from the first knot, world frame."""
         first = self.trajectory.q[0]
         distance = float(np.hypot(q[0] - first[0], q[1] - first[1]))
-        yaw = abs(_yaw(q[3:7]) - _yaw(first[3:7]))
+        yaw = abs(yaw_from_xyzw(q[3:7]) - yaw_from_xyzw(first[3:7]))
         yaw = min(yaw, 2.0 * np.pi - yaw)
         return distance, yaw, abs(float(q[2] - first[2]))
 
@@ -183,9 +184,3 @@ class PlayTrajectory(Behaviour):
             self.max_joint_error, float(np.max(np.abs(self.q_d[act_q] - state.q[act_q])))
         )
         return command
-
-
-def _yaw(quaternion: np.ndarray) -> float:
-    """[rad] heading of a pinocchio quaternion (x, y, z, w) about world z."""
-    x, y, z, w = (float(c) for c in quaternion)
-    return float(np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))

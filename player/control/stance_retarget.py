@@ -29,12 +29,14 @@ calf turns (a ball can do that only by sliding); in MuJoCo, as on a plate, it ro
 fine stage: docs/trajopt-tuning.md.) The offset is
 latched, not measured afresh each tick: a reference that followed the measured foot would
 follow a foot the legs push, and walk away with it (tried: the feet of *down* drifted 4 cm
-in 3 s). Swing legs keep the plan's joints, so with the base back on its plan they place
-each foot at its planned world foothold. The weight :math:`w` rises from 0 to 1 over
-``blend`` seconds after the stance begins (so a start offset is taken out smoothly) and,
-after a lift-off, the correction last applied fades out over ``blend`` seconds, so the
-reference never jumps. Where the plan and the measured feet agree the correction is zero:
-on an ideal start this is the plain joint playback.
+in 3 s). A swing leg keeps the plan's joints but for its foot's height: one damped
+least-squares step keeps the foot at its planned world height from the measured base, so
+a base that sags or pitches does not carry it into the plate early. While the wheel is on
+its plate the arm's yaw keeps it where it stood across the arm (it cannot slide along its
+axle). At each touch-down or lift-off (and the start) a leg blends from the correction it
+had to its new one over ``blend`` seconds, weight :math:`w` from 0 to 1, and no correction
+changes faster than ``rate_max``, so the reference never jumps. Where the plan and the
+measured robot agree the corrections are zero but for the rolling.
 
 Points are Python floats (three numbers per point), as in the leg kinematics; the calf's
 turn is a 3x3 numpy product and pinocchio's ``log3``.
@@ -43,6 +45,7 @@ turn is a 3x3 numpy product and pinocchio's ``log3``.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -51,13 +54,14 @@ import pinocchio as pin
 from models import robot_description as rd
 from models.robot_description import FOOT_RADIUS
 from models.robot_model import RobotModel
+from models.rotations import rotation_from_xyzw
 from player.control.exceptions import ControlError, UnreachableFootError
 from player.control.leg_kinematics import LegKinematics
 
 
 @dataclass(frozen=True, slots=True)
 class RetargetConfig:
-    """How the stance legs take the measured offset out.
+    """How the legs (and the arm's yaw) take the measured offsets out.
 
     Attributes:
         blend: [s] time a correction takes to fade in after a touch-down or the start,
@@ -103,20 +107,14 @@ class RetargetConfig:
             raise ValueError(f"max_correction must be > 0 m, not {self.max_correction}")
 
 
-def _rotation(quaternion: np.ndarray) -> tuple[float, ...]:
-    """Row-major 3x3 rotation of a pinocchio quaternion (x, y, z, w)."""
-    x, y, z, w = (float(c) for c in quaternion)
-    n = 1.0 / math.sqrt(x * x + y * y + z * z + w * w)
-    x, y, z, w = x * n, y * n, z * n, w * n
-    return (
-        1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w),
-        2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
-        2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y),
-    )  # fmt: skip
+def _rotation(quaternion: np.ndarray) -> list[float]:
+    """Row-major 3x3 rotation of a pinocchio quaternion (x, y, z, w), as Python floats."""
+    return rotation_from_xyzw(quaternion).ravel().tolist()
 
 
 class StanceRetarget:
-    """Rewrites the stance legs of a trajectory's reference each tick (module docstring).
+    """Rewrites the legs and the arm's yaw of a trajectory's reference each tick (module
+    docstring).
 
     Args:
         robot: the robot model (leg geometry, joint indices).
@@ -286,7 +284,7 @@ class StanceRetarget:
         return float(step[0]), float(step[1]), float(step[2])
 
     def _rolled(
-        self, leg_i: int, rd_: tuple[float, ...], planned: tuple[float, float, float]
+        self, leg_i: int, rd_: Sequence[float], planned: tuple[float, float, float]
     ) -> tuple[float, float]:
         """[m] (x, y) in the world that leg ``leg_i``'s ball has rolled since its stance
         began, as the plan turns its calf: ``r (theta_y, -theta_x)``, ``theta`` the rotation
@@ -299,9 +297,9 @@ class StanceRetarget:
         self,
         leg_i: int,
         q: np.ndarray,
-        r: tuple[float, ...],
+        r: Sequence[float],
         base_d: tuple[float, float, float],
-        rd_: tuple[float, ...],
+        rd_: Sequence[float],
         planned_foot: tuple[float, float, float],
     ) -> None:
         """Record where leg ``leg_i``'s foot starts its stance, horizontally, against the
@@ -323,7 +321,7 @@ class StanceRetarget:
         self.offsets[leg_i] = offset
 
 
-def _calf_in_world(base: tuple[float, ...], angles: tuple[float, float, float]) -> np.ndarray:
+def _calf_in_world(base: Sequence[float], angles: tuple[float, float, float]) -> np.ndarray:
     """(3, 3) orientation of a calf (and its foot ball) in the world, for the base's
     row-major rotation ``base`` and the leg's (hip about x, thigh and knee about y) angles."""
     q1, q23 = angles[0], angles[1] + angles[2]

@@ -28,6 +28,7 @@ import pinocchio as pin
 
 from models.column import ColumnGeometry
 from models.robot_model import RobotModel
+from models.rotations import yaw_from_xyzw
 from player.control import WholeBodyReference
 from player.gait import FootstepPlan, FootstepPlanner, FootstepPlannerConfig
 from player.messages import RobotState
@@ -135,8 +136,7 @@ class QuasiStaticWalker:
         self._com_offset[:] = com[:2] - state.q[:2]
         self.phi[:] = state.q[:2]
         self.sway[:] = 0.0
-        rotation = pin.Quaternion(state.q[3:7]).toRotationMatrix()
-        self.yaw = math.atan2(rotation[1, 0], rotation[0, 0])
+        self.yaw = yaw_from_xyzw(state.q[3:7])
         self.last_filter = None
         self.velocity[:] = 0.0
         self._begin_shift(state.time)

@@ -8,15 +8,14 @@ not importable here, and the entry is the truth the motion was optimised from).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
 import library
 from models.column import ColumnGeometry
 from models.robot_model import RobotModel
+from models.rotations import yaw_from_xyzw
 
 
 @dataclass(frozen=True, slots=True)
@@ -41,7 +40,6 @@ def transition_ready_pose(
 ) -> TransitionReadyPose:
     """The first knot of ``trajectory`` (as loaded, manway frame) at tray ``tray_index``."""
     q = library.trajectory_in_world(trajectory, column, tray_index).q[0].copy()
-    rotation = pin.Quaternion(q[3:7]).toRotationMatrix()
     arm = {
         name: float(q[robot.joint_q_index(name)])
         for name in robot.joint_names
@@ -49,7 +47,7 @@ def transition_ready_pose(
     }
     return TransitionReadyPose(
         position_base_in_world=q[:2].copy(),
-        yaw_base_in_world=math.atan2(rotation[1, 0], rotation[0, 0]),
+        yaw_base_in_world=yaw_from_xyzw(q[3:7]),
         arm_joints=arm,
         configuration=q,
     )

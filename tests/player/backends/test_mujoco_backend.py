@@ -6,7 +6,7 @@ import pinocchio as pin
 import pytest
 
 from models import RobotModel, default_column
-from models.state_conversion import _rotation_from_xyzw
+from models.rotations import rotation_from_xyzw
 from player.backends import MujocoBackend, check_state
 from player.behaviours import Hold
 from player.exceptions import BackendError, SensorError
@@ -88,7 +88,7 @@ def test_measurements_are_what_the_sensors_read(backend, robot):
     np.testing.assert_allclose(measurement.joint_velocity, truth.v[robot.actuated_v_indices])
     imu = measurement.imu
     np.testing.assert_allclose(
-        _rotation_from_xyzw(imu.orientation),
+        rotation_from_xyzw(imu.orientation),
         pin.Quaternion(truth.q[3:7]).toRotationMatrix(),
         atol=1e-9,
     )
@@ -107,4 +107,4 @@ def test_rotation_from_quaternion_matches_pinocchio():
     for _ in range(50):
         quat = rng.normal(size=4)
         expected = pin.Quaternion(quat / np.linalg.norm(quat)).toRotationMatrix()
-        assert np.allclose(_rotation_from_xyzw(quat), expected, atol=1e-14)
+        assert np.allclose(rotation_from_xyzw(quat), expected, atol=1e-14)
