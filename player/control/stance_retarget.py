@@ -257,12 +257,17 @@ class StanceRetarget:
         w = self._wheel_weight = min(1.0, self._wheel_weight + step)
         live = 0.0
         if mode == "contact":
-            pin.framesForwardKinematics(model, data, q_desired)
+            pin.forwardKinematics(model, data, q_desired)
             joint = data.oMi[self._yaw_joint]
-            axis = joint.rotation[:, 2]
-            arm = data.oMf[self._wheel_frame].translation - joint.translation
-            across = arm - float(arm @ axis) * axis
-            live = float(np.cross(across, self._wheel_offset) @ axis) / float(across @ across)
+            wheel = pin.updateFramePlacement(model, data, self._wheel_frame).translation
+            ux, uy, uz = joint.rotation[:, 2].tolist()  # the yaw axis
+            origin = joint.translation.tolist()
+            ax, ay, az = (float(wheel[k]) - origin[k] for k in range(3))
+            along = ax * ux + ay * uy + az * uz
+            ax, ay, az = ax - along * ux, ay - along * uy, az - along * uz  # across the axis
+            ox, oy, oz = self._wheel_offset.tolist()
+            turned = ux * (ay * oz - az * oy) + uy * (az * ox - ax * oz) + uz * (ax * oy - ay * ox)
+            live = turned / (ax * ax + ay * ay + az * az)
         self._wheel_applied = self._wheel_frozen + w * (live - self._wheel_frozen)
         q_desired[self._yaw_q] += self._wheel_applied
 
