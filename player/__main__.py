@@ -166,24 +166,28 @@ def _verify(column: ColumnGeometry, directory: str, only: list[str] | None) -> i
     if not Path(directory).is_dir():
         raise InputError(f"{directory}: no such library directory")
     print(f"verifying {directory} on {column.source} in MuJoCo (about 20 s per row)")
+    print("margin (CoM inside the loaded contacts) and slip bind pre/post motions only")
     header = (
-        f"{'entry':<8} {'tray':>4} {'heading':<8} {'on plate':>9} {'base':>7} {'tilt':>6} "
-        f"{'unplanned':>9} {'over tau':>8}  verdict"
+        f"{'entry':<9} {'tray':>4} {'heading':<8} {'on plate':>9} {'base':>7} {'tilt':>6} "
+        f"{'unplanned':>9} {'over tau':>8} {'margin':>7} {'slip':>6}  verdict"
     )
     print(header, flush=True)
 
     def row(result) -> None:  # noqa: ANN001 - a VerifyResult
         v, m = result.verdict, result.verdict.measured
+        nan = float("nan")
         cells = (
-            f"{m.get('contact_on_plate', float('nan')) * 1000:7.1f}mm "
-            f"{m.get('base_from_plan', float('nan')) * 100:5.1f}cm "
-            f"{m.get('tilt', float('nan')):6.3f} "
-            f"{m.get('unscheduled_contact', float('nan')):8.3f}s "
-            f"{m.get('time_over_torque_limit', float('nan')) * 1000:6.0f}ms"
+            f"{m.get('contact_on_plate', nan) * 1000:7.1f}mm "
+            f"{m.get('base_from_plan', nan) * 100:5.1f}cm "
+            f"{m.get('tilt', nan):6.3f} "
+            f"{m.get('unscheduled_contact', nan):8.3f}s "
+            f"{m.get('time_over_torque_limit', nan) * 1000:6.0f}ms "
+            f"{m.get('support_margin', nan) * 100:5.1f}cm "
+            f"{m.get('foot_slip', nan) * 1000:4.1f}mm"
         )
         heading = "turned" if v.turned else "manway"
         verdict = "PASS" if v.passed else "FAIL: " + "; ".join(v.failed)
-        print(f"{v.entry:<8} {v.tray:>4} {heading:<8} {cells}  {verdict}", flush=True)
+        print(f"{v.entry:<9} {v.tray:>4} {heading:<8} {cells}  {verdict}", flush=True)
 
     try:
         results = verify_library(RobotModel(), column, directory, only, on_result=row)

@@ -131,3 +131,27 @@ class Measurement:
     imu: ImuReading
     foot_force: np.ndarray
     true_state: RobotState | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class SupportContacts:
+    """What holds the robot up at one instant, as only a simulator can tell (world frame).
+
+    The robot's supports are the library contacts (``FL_foot`` ... ``wheel_contact``) in
+    the order of ``SimulationBackend.contact_geoms()``.
+
+    Attributes:
+        com_in_world: (3,) [m] the robot's centre of mass.
+        points_in_world: (M, 3) [m] each contact between a robot geom and the world.
+        normal_forces: (M,) [N] the normal force each carries.
+        support_of_contact: (M,) int, the support whose geom makes each contact, or -1 (a
+            geom that makes no library contact: trunk, boom, ...).
+        support_positions_in_world: (S, 3) [m] each support's geom centre (a foot sphere's
+            centre, the wheel's axle).
+    """
+
+    com_in_world: np.ndarray
+    points_in_world: np.ndarray
+    normal_forces: np.ndarray
+    support_of_contact: np.ndarray
+    support_positions_in_world: np.ndarray

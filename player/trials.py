@@ -2,7 +2,8 @@
 
 ``play_transition`` places the robot at the trajectory's first knot (only a simulator can),
 plays it with :class:`~player.behaviours.PlayTrajectory` through the runner, logs every
-tick, and measures the outcome. A fault stops the playback; the runner then holds or
+tick, and measures the outcome (the unscheduled contacts every tick, the support margin
+and the feet's slip every 10 ms). A fault stops the playback; the runner then holds or
 damps the joints as its rules say, and the log is finished either way.
 """
 
@@ -20,8 +21,10 @@ from models.robot_model import RobotModel
 from models.rotations import yaw_from_xyzw
 from player.backends import MujocoBackend
 from player.behaviours import PlaybackConfig, PlayTrajectory
+from player.behaviours.support_monitor import SupportMonitor
 from player.behaviours.transition_outcome import ContactMonitor, TransitionOutcome
 from player.logging import McapLogger
+from player.messages import MotorCommand, RobotState
 from player.runner import Runner
 from player.verification.plan_contacts import plan_contacts
 
@@ -79,18 +82,18 @@ def play_transition(
             start_time=0.0,
             trajectory_start=playback.trajectory.start_time,
         )
-        runner = Runner(
-            backend,
-            robot,
-            log=log,
-            on_tick=lambda state, _command: monitor.add(
-                state.time, backend.contacts_with_world(), backend.dt
-            ),
-        )
+        support = SupportMonitor(tuple(backend.contact_geoms()), start_time=0.0)
+
+        def on_tick(state: RobotState, _command: MotorCommand) -> None:
+            monitor.add(state.time, backend.contacts_with_world(), backend.dt)
+            if support.due(state.time):
+                support.add(state.time, backend.support_contacts())
+
+        runner = Runner(backend, robot, log=log, on_tick=on_tick)
         try:
             q0, v0 = playback.initial_state()
             state = runner.adopt(backend.set_state(offset_configuration(q0, start_offset), v0))
-            monitor.start_time = state.time
+            monitor.start_time = support.start_time = state.time
             runner.event(state.time, "transition start", name=trajectory.name, tray=tray_index)
             if unverified:
                 runner.event(state.time, "unverified entry used", text_detail=unverified)
@@ -123,6 +126,11 @@ def play_transition(
         unscheduled_contacts=dict(monitor.unscheduled),
         first_unscheduled=dict(monitor.first_unscheduled),
         fault=fault,
+        support_margin=support.margin,
+        support_margin_time=support.margin_time,
+        support_margin_contacts=support.margin_contacts,
+        foot_slip=dict(support.slip),
+        foot_slip_time=dict(support.slip_time),
     )
 
 

@@ -30,7 +30,7 @@ from player.backends.mujoco_camera import MujocoDepthCamera
 from player.backends.simulation import SimulationBackend
 from player.exceptions import BackendError
 from player.indexing import as_slice
-from player.messages import ImuReading, Measurement, MotorCommand, RobotState
+from player.messages import ImuReading, Measurement, MotorCommand, RobotState, SupportContacts
 
 
 @dataclass(frozen=True, slots=True)
@@ -89,6 +89,22 @@ class MujocoBackend(SimulationBackend):
         accelerometer = sensor("imu_accelerometer")
         self._accelerometer = slice(int(accelerometer.adr[0]), int(accelerometer.adr[0]) + 3)
         self._feet = np.array([int(sensor(f"{f}_force").adr[0]) for f in robot.foot_frames])
+        # Supports (library contacts, ``contact_geoms`` order): the support of each geom
+        # (-1: none), and the average of each support's geom centres as one product.
+        support_geoms = [
+            [self.model.geom(g).id for g in geoms]
+            for geoms in contact_geom_names(self.model).values()
+        ]
+        self._support_of_geom = np.full(self.model.ngeom, -1)
+        self._support_geoms = np.array([g for geoms in support_geoms for g in geoms])
+        self._support_average = np.zeros((len(support_geoms), self._support_geoms.size))
+        first = 0
+        for s, geoms in enumerate(support_geoms):
+            self._support_of_geom[geoms] = s
+            self._support_average[s, first : first + len(geoms)] = 1.0 / len(geoms)
+            first += len(geoms)
+        self._root_body = int(self.model.joint(ROOT_JOINT).bodyid[0])
+        self._contact_force = np.zeros(6)
         self._started = False
         self.depth_camera: MujocoDepthCamera | None = MujocoDepthCamera(
             robot, self.model, self.data, config.camera_seed
@@ -182,25 +198,41 @@ class MujocoBackend(SimulationBackend):
         return self.measure()
 
     def contacts_with_world(self) -> list[tuple[str, str]]:
-        geom_body = self.model.geom_bodyid
-        pairs = set()
-        for contact in self.data.contact[: self.data.ncon]:
-            g1, g2 = int(contact.geom1), int(contact.geom2)
-            if geom_body[g1] == 0 and geom_body[g2] != 0:
-                pairs.add((g2, g1))
-            elif geom_body[g2] == 0 and geom_body[g1] != 0:
-                pairs.add((g1, g2))
+        _, robot, world = self._world_contacts()
         name = self.model.geom
+        pairs = set(zip(robot.tolist(), world.tolist(), strict=True))
         return sorted((name(r).name, name(w).name) for r, w in pairs)
 
     def contact_geoms(self) -> dict[str, tuple[str, ...]]:
         return contact_geom_names(self.model)
 
     def body_touches_world(self, body: str) -> bool:
-        body_id = self.model.body(body).id
-        geom_body = self.model.geom_bodyid
-        for contact in self.data.contact[: self.data.ncon]:
-            pair = (geom_body[contact.geom1], geom_body[contact.geom2])
-            if pair in ((body_id, 0), (0, body_id)):
-                return True
-        return False
+        _, robot, _ = self._world_contacts()
+        return bool(np.any(self.model.geom_bodyid[robot] == self.model.body(body).id))
+
+    def support_contacts(self) -> SupportContacts:
+        index, robot, _ = self._world_contacts()
+        model, data, force = self.model, self.data, self._contact_force
+        normal = np.empty(index.size)
+        for k, i in enumerate(index.tolist()):
+            mujoco.mj_contactForce(model, data, i, force)  # contact frame: normal first
+            normal[k] = force[0]
+        supports = self._support_average @ data.geom_xpos[self._support_geoms]
+        return SupportContacts(
+            com_in_world=data.subtree_com[self._root_body].copy(),
+            points_in_world=data.contact.pos[index],
+            normal_forces=normal,
+            support_of_contact=self._support_of_geom[robot],
+            support_positions_in_world=supports,
+        )
+
+    def _world_contacts(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The contacts between a robot geom and a world geom now: their indices in
+        ``data.contact``, their robot geoms and their world geoms, (M,) int each."""
+        geoms = self.data.contact.geom  # (ncon, 2)
+        on_world = self.model.geom_bodyid[geoms] == 0
+        first = on_world[:, 1] & ~on_world[:, 0]  # geom1 is the robot's
+        index = np.flatnonzero(first | (on_world[:, 0] & ~on_world[:, 1]))
+        robot = np.where(first, geoms[:, 0], geoms[:, 1])[index]
+        world = np.where(first, geoms[:, 1], geoms[:, 0])[index]
+        return index, robot, world

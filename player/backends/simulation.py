@@ -1,7 +1,8 @@
 """``SimulationBackend``: what only a simulator can do, for simulation harnesses.
 
-Placing the robot at a state (to start a library trajectory at its first knot) and asking
-which robot geoms touch the world are not things a real robot offers; only tests,
+Placing the robot at a state (to start a library trajectory at its first knot), asking
+which robot geoms touch the world and what holds the robot up (its centre of mass, the
+contacts' normal forces) are not things a real robot offers; only tests,
 ``verify`` and other simulation harnesses use them, never a behaviour or controller.
 """
 
@@ -12,7 +13,7 @@ import abc
 import numpy as np
 
 from player.backends.base import Backend
-from player.messages import Measurement
+from player.messages import Measurement, SupportContacts
 
 
 class SimulationBackend(Backend):
@@ -34,3 +35,8 @@ class SimulationBackend(Backend):
     @abc.abstractmethod
     def body_touches_world(self, body: str) -> bool:
         """Whether a geom of robot body ``body`` is in contact with the world now."""
+
+    @abc.abstractmethod
+    def support_contacts(self) -> SupportContacts:
+        """The robot's centre of mass, its contacts with the world and their normal forces,
+        and where its supports are, now."""

@@ -1,4 +1,6 @@
-"""What a played transition did: where the robot ended and what touched the plates.
+"""What a played transition did: where the robot ended, what touched the plates, and
+whether it stood on its contacts (booked by
+:class:`~player.behaviours.support_monitor.SupportMonitor`).
 
 :class:`ContactMonitor` is fed every tick by a simulation harness with the (robot geom,
 world geom) pairs in contact; it books each contact the plan does not schedule at that
@@ -105,6 +107,14 @@ class TransitionOutcome:
         unscheduled_contacts: robot geom -> [s] time it touched the world unplanned.
         first_unscheduled: robot geom -> (trajectory time [s], world geom) of the first.
         fault: the error that stopped the playback, or ``""``.
+        support_margin: [m] smallest signed distance of the CoM's x-y to the hull of the
+            loaded contacts, over the support monitor's samples (negative outside,
+            -inf with fewer than three non-collinear loaded contacts or when unmeasured).
+        support_margin_time: [s] from the first knot, when it was sampled.
+        support_margin_contacts: the number of loaded contacts then.
+        foot_slip: support name (foot or wheel) -> [m] its largest horizontal travel in one
+            stance.
+        foot_slip_time: support name -> [s] from the first knot, when it was reached.
     """
 
     final_q: np.ndarray
@@ -117,6 +127,11 @@ class TransitionOutcome:
     unscheduled_contacts: dict[str, float]
     first_unscheduled: dict[str, tuple[float, str]]
     fault: str = ""
+    support_margin: float = -math.inf
+    support_margin_time: float = math.nan
+    support_margin_contacts: int = 0
+    foot_slip: dict[str, float] = field(default_factory=dict)
+    foot_slip_time: dict[str, float] = field(default_factory=dict)
 
     @property
     def base_error(self) -> float:

@@ -17,6 +17,7 @@ from library.verdicts import MotionGeometry
 from models.column import ColumnGeometry
 from models.robot_model import RobotModel
 from player.verification.plan_contacts import plan_contacts
+from player.verification.support_polygon import signed_distances
 
 RELEVANCE = 0.3  # [m] features farther than this from the footprint do not bind a verdict
 
@@ -71,14 +72,4 @@ def motion_geometry(
 
 def _distance_to_polygon(points: np.ndarray, polygon: np.ndarray) -> float:
     """[m] smallest distance from ``points`` (N, 2) to a convex ``polygon`` (V, 2) (0 inside)."""
-    center = polygon.mean(axis=0)
-    best, inside = math.inf, np.ones(len(points), dtype=bool)
-    for k in range(len(polygon)):
-        a, b = polygon[k], polygon[(k + 1) % len(polygon)]
-        edge = b - a
-        s = np.clip((points - a) @ edge / (edge @ edge), 0.0, 1.0)
-        best = min(best, float(np.linalg.norm(points - (a + s[:, None] * edge), axis=1).min()))
-        side = edge[0] * (points[:, 1] - a[1]) - edge[1] * (points[:, 0] - a[0])
-        reference = edge[0] * (center[1] - a[1]) - edge[1] * (center[0] - a[0])
-        inside &= side * reference >= 0.0
-    return 0.0 if inside.any() else best
+    return max(0.0, -float(signed_distances(points, polygon).max()))

@@ -2,8 +2,11 @@
 
 An entry of kind ``transition_down`` or ``transition_up`` applies at every tray that has a
 tray below it (down from tray i to i + 1, up from i + 1 to i, both through tray i's
-manway). At each, the heading is chosen (:func:`choose_heading`), the entry is played by
-the player's own controller, judged by :class:`VerifyCriteria`, and the verdict recorded
+manway); so does one of kind ``pre_motion`` or ``post_motion`` (the contact sequences
+before and after a transition, written in the same manway frame, played on tray i or
+i + 1). At each, the heading is chosen (:func:`choose_heading`), the entry is played by
+the player's own controller, judged by :class:`VerifyCriteria` (pre- and post-motions on
+their support margin and foot slip too), and the verdict recorded
 through :mod:`library.verdicts`, bound to the file, the robot, the controller's
 configuration and the geometry met. Progress goes to ``on_result``.
 """
@@ -22,11 +25,12 @@ from models.column import ColumnGeometry
 from models.robot_model import RobotModel
 from player.behaviours import PlaybackConfig
 from player.trials import play_transition
-from player.verification.criteria import VerifyCriteria, judge
+from player.verification.criteria import SUPPORT_KINDS, VerifyCriteria, judge
 from player.verification.geometry import motion_geometry
 from player.verification.heading import HeadingError, choose_heading
 
 TRANSITION_KINDS = ("transition_down", "transition_up")
+PLAYED_KINDS = TRANSITION_KINDS + SUPPORT_KINDS  # played through a tray's manway frame
 
 
 def controller_hash(config: PlaybackConfig | None = None) -> str:
@@ -67,8 +71,8 @@ class VerifyResult:
 
 
 def applicable_trays(trajectory: library.Trajectory, column: ColumnGeometry) -> list[int]:
-    """The trays through whose manway ``trajectory`` is played (empty if not a transition)."""
-    if trajectory.metadata.kind not in TRANSITION_KINDS:
+    """The trays through whose manway ``trajectory`` is played (empty for other kinds)."""
+    if trajectory.metadata.kind not in PLAYED_KINDS:
         return []
     return list(range(column.n_trays - 1))
 
@@ -101,7 +105,7 @@ def verify_library(
                 outcome = play_transition(
                     robot, column, trajectory, tray, turned=turned, config=config
                 )
-                measured, failed = judge(outcome, criteria)
+                measured, failed = judge(outcome, criteria, trajectory.metadata.kind)
                 verdict = _with(verdict, not failed, failed, measured)
             verdicts.record(verdict, directory)
             result = VerifyResult(verdict, time.perf_counter() - start)

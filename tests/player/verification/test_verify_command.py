@@ -9,14 +9,13 @@ from __future__ import annotations
 
 import shutil
 
-import numpy as np
 import pytest
 
 import library
 from library import verdicts
 from player.__main__ import main
-from player.behaviours.transition_outcome import TransitionOutcome
 from player.verification.criteria import VerifyCriteria, judge
+from tests.player.verification.outcomes import outcome
 
 
 @pytest.fixture(scope="module")
@@ -57,6 +56,7 @@ def test_the_verdicts_are_the_criteria_applied_and_the_exit_code_follows(verifie
             and m["fault"] == 0.0
         )
         assert verdict.passed == expected and verdict.passed == (not verdict.failed)
+        assert {"support_margin", "foot_slip"} <= set(m)  # measured, binding no transition
         assert verdict.file_hash == verdicts.file_hash(directory / f"{verdict.entry}.npz")
     assert code == (0 if all(v.passed for v in recorded) else 1)
 
@@ -73,39 +73,21 @@ def test_the_committed_library_passes_at_every_tray(verified):
     assert code == 0
 
 
-def _outcome(**changes) -> TransitionOutcome:
-    fields = dict(
-        final_q=np.zeros(24),
-        planned_final_q=np.zeros(24),
-        feet_heights=np.zeros(4),
-        contact_errors={"FL_foot": 0.001, "wheel_contact": 0.002},
-        max_torque_ratio=0.5,
-        time_over_torque_limit=0.0,
-        max_joint_error=0.01,
-        unscheduled_contacts={},
-        first_unscheduled={},
-        fault="",
-    )
-    fields["final_q"][6] = fields["planned_final_q"][6] = 1.0  # identity quaternion
-    fields.update(changes)
-    return TransitionOutcome(**fields)
-
-
 def test_each_criterion_fails_on_its_own_and_names_itself():
-    assert judge(_outcome())[1] == []
+    assert judge(outcome())[1] == []
     cases = {
-        "contact_on_plate": _outcome(contact_errors={"RR_foot": 0.02}),
-        "unscheduled_contact": _outcome(
+        "contact_on_plate": outcome(contact_errors={"RR_foot": 0.02}),
+        "unscheduled_contact": outcome(
             unscheduled_contacts={"arm_boom_geom22": 0.9},
             first_unscheduled={"arm_boom_geom22": (7.3, "tray0_plate0")},
         ),
-        "time_over_torque_limit": _outcome(time_over_torque_limit=0.006),
-        "fault": _outcome(fault="scripted: sensor value q[9] is nan"),
+        "time_over_torque_limit": outcome(time_over_torque_limit=0.006),
+        "fault": outcome(fault="scripted: sensor value q[9] is nan"),
     }
-    for name, outcome in cases.items():
-        failed = judge(outcome)[1]
+    for name, played in cases.items():
+        failed = judge(played)[1]
         assert len(failed) == 1 and failed[0].startswith(name), (name, failed)
-    far = _outcome()
+    far = outcome()
     far.final_q[0] = 0.06
     assert judge(far)[1][0].startswith("base_from_plan: 0.06 > 0.05")
     assert "RR_foot" in judge(cases["contact_on_plate"])[1][0]
