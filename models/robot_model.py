@@ -17,11 +17,17 @@ from models import robot_description as rd
 
 # Nominal postures [rad, m] by joint name.
 STAND_LEG = {"hip": 0.0, "thigh": 0.9, "calf": -1.8}
+# The arm's walking pose: boom forward and level, retracted, fork folded back over it.
+# Not laid back along the trunk: from there the boom can only reach the plate ahead by
+# swinging over the top, 0.76 m above the plate, and under a tray 22 in above it cannot.
+# This pose keeps the arm below 0.52 m when standing (3.6 cm under the next tray up), out
+# of the depth camera's view (its top edge is level: the boom tilted 0.1 rad down shows),
+# and reaches the plate ahead by lowering the boom (docs/intermediate-motions.md).
 ARM_FOLDED = {
     "arm_yaw_joint": 0.0,
-    "arm_pitch_joint": -3.05,
+    "arm_pitch_joint": 0.05,
     "arm_extend_joint": 0.0,
-    "arm_wrist_joint": -1.65,
+    "arm_wrist_joint": -2.15,
     "arm_wheel_joint": 0.0,
 }
 

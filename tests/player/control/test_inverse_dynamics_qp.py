@@ -86,7 +86,7 @@ def cvxpy_solution(robot, qp, terms, qdd_desired, stance):
         + config.weight_force * cp.sum_squares(force)
     )
     problem = cp.Problem(cp.Minimize(cost), constraints)
-    problem.solve(solver=cp.CLARABEL)
+    problem.solve(solver=cp.CLARABEL, tol_gap_abs=1e-12, tol_gap_rel=1e-12, tol_feas=1e-12)
     assert problem.status == cp.OPTIMAL
     return qdd.value, tau.value, force.value
 

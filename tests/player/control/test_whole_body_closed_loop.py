@@ -123,7 +123,11 @@ def test_lifts_a_foot_on_a_three_foot_stance(setup):
     start = state.q[:3].copy()
     level = level_rotation(state.q[3:7])
     swing = 0  # FL; support triangle FR, RL, RR
-    shift = np.array([-0.03, -0.04, 0.0])  # [m] body over the support triangle
+    # [m] body shifted so that the CoM comes 4/5 of the way to the support triangle's
+    # centroid (FR, RL, RR): the arm carried forward puts the CoM 3 cm ahead of the base
+    com = pin.centerOfMass(robot.model, robot.model.createData(), state.q)[:2]
+    centroid = terms.position_feet_in_world[1:, :2].mean(axis=0)
+    shift = np.append(0.8 * (centroid - com), 0.0)
     lift = np.array([0.0, 0.0, 0.05])  # [m]
     schedule = {
         "shift": (SETTLE, 1.0),

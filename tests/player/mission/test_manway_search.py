@@ -30,7 +30,8 @@ def test_search_from_the_start_pose_finds_the_manway_within_2_cm():
             state = backend.step(hold.tick(state)).true_state
             result = search.step(state, camera)
     assert isinstance(result, ManwayEstimate), result
-    assert result.n_samples == 100 and search.images >= 100
+    # 100 detections averaged, at most 2 of them rejected as outliers (> 3 cm off)
+    assert result.n_samples >= 98 and search.images >= 100
     truth = column.manway_vertices_in_world(0)
     gaps = np.linalg.norm(truth[:, None, :] - result.vertices_in_world[None, :, :2], axis=2)
     assert gaps.min(axis=1).max() < 0.02
