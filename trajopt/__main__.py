@@ -22,7 +22,12 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m trajopt", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
     build = commands.add_parser("build", help="solve the transitions and write the library")
-    build.add_argument("--only", default=None, help="solve only this trajectory (down, up)")
+    build.add_argument(
+        "--only",
+        default=None,
+        help="build only this entry (down, up; pre_down, post_down, pre_up, post_up from the"
+        " transitions already in --out)",
+    )
     build.add_argument("--column", default=str(DEFAULT_COLUMN_FILE), help="column TOML file")
     build.add_argument(
         "--out",

@@ -1,9 +1,10 @@
-"""Regenerate the transition library: solve, write with :func:`library.save`, report.
+"""Regenerate the library: solve, write with :func:`library.save`, report.
 
-Each row of the final table: trajectory name, IPOPT status, iterations, solve time [s]
-(:class:`trajopt.pipeline.Transitions` says what it covers) and the largest constraint
-violation at the solution.
-A transition whose NLP did not converge is reported and **not** written.
+Each row of the final table: entry name, solver status, iterations (IPOPT's; for an
+intermediate motion SCIP's branch-and-bound nodes), solve time [s]
+(:class:`trajopt.pipeline.Transitions` says what it covers for a transition; the MIQP's
+SCIP time for an intermediate motion) and the largest constraint violation at the
+solution. An entry whose solve did not converge is reported and **not** written.
 """
 
 from __future__ import annotations
@@ -13,7 +14,9 @@ from pathlib import Path
 
 import library
 from models import ColumnGeometry, RobotModel
+from trajopt.exceptions import TrajoptError
 from trajopt.export import to_trajectory
+from trajopt.intermediate import INTERMEDIATE_NAMES, build_intermediates
 from trajopt.knot_functions import KnotFunctions
 from trajopt.pipeline import PipelineConfig, pose_summary, solve_transitions
 from trajopt.scene import ManwayScene
@@ -62,18 +65,28 @@ def build_library(
     config: PipelineConfig | None = None,
     write: bool = True,
 ) -> tuple[list[BuildRow], dict[str, TransitionSolution]]:
-    """Solve *down* (and *up*, which needs *down*) and write the converged ones."""
+    """Solve *down* (and *up*, which needs *down*) and write the converged ones; then, when
+    both are built (or ``only`` names an intermediate motion: from ``out_dir``'s), plan and
+    write the four intermediate motions joined to them."""
     cfg = config or PipelineConfig()
     robot = RobotModel()
-    knots = KnotFunctions(robot)
     scene = ManwayScene.from_column(column)
     scene.check_column(column, 0)
     specs = transition_specs()
-    if only is not None and only not in specs:
-        raise KeyError(f"no transition named {only!r}; known: {sorted(specs)}")
+    known = sorted([*specs, *INTERMEDIATE_NAMES])
+    if only is not None and only not in known:
+        raise KeyError(f"no library entry named {only!r}; known: {known}")
+    if only in INTERMEDIATE_NAMES:
+        loaded = {
+            n: library.load(n, robot_hash=robot.content_hash, column=column, directory=out_dir)
+            for n in ("down", "up")
+        }
+        return _intermediate_rows(column, out_dir, loaded["down"], loaded["up"], only, write), {}
+    knots = KnotFunctions(robot)
     rows: list[BuildRow] = []
     solutions: dict[str, TransitionSolution] = {}
     found = solve_transitions(robot, knots, scene, specs, cfg, with_up=only in (None, "up"))
+    entries: dict[str, library.Trajectory] = {}
     solutions["down"] = found.down
     if found.up is not None:
         solutions["up"] = found.up
@@ -95,7 +108,38 @@ def build_library(
                 path,
             )
         )
+        if solution.converged:
+            entries[name] = to_trajectory(solution, specs[name], robot, column, _notes(solution))
+    if only is None and {"down", "up"} <= set(entries):
+        rows += _intermediate_rows(column, out_dir, entries["down"], entries["up"], None, write)
     return rows, solutions
+
+
+def _intermediate_rows(
+    column: ColumnGeometry,
+    out_dir: Path,
+    down: library.Trajectory,
+    up: library.Trajectory,
+    only: str | None,
+    write: bool,
+) -> list[BuildRow]:
+    """Build rows of the intermediate motions: MIQP status, branch-and-bound nodes, the
+    SCIP time of the winning horizon; a failed one is reported and not written."""
+    rows = []
+    names = [only] if only is not None else list(INTERMEDIATE_NAMES)
+    for name in names:
+        try:
+            built = build_intermediates(column, out_dir, down, up, only=name, write=write)
+        except TrajoptError as error:
+            print(f"{name}: not built: {error}", flush=True)
+            rows.append(BuildRow(name, "failed", 0, 0.0, float("nan"), None))
+            continue
+        motion, path, _ = built[name]
+        sequence = motion.sequence
+        rows.append(
+            BuildRow(name, "MIQP optimal (SCIP)", sequence.nodes, sequence.solve_time, 0.0, path)
+        )
+    return rows
 
 
 def format_table(rows: list[BuildRow]) -> str:

@@ -18,3 +18,16 @@ class SolveError(TrajoptError):
         super().__init__(message)
         self.problem = problem
         self.report = report
+
+
+class SequenceError(TrajoptError):
+    """The contact-sequence MIQP of an intermediate motion found no sequence (the message
+    names the entry, the horizons tried and the limbs); ``problem`` is what was solved."""
+
+    def __init__(self, message: str, problem: object = None) -> None:
+        super().__init__(message)
+        self.problem = problem
+
+
+class ReachError(TrajoptError):
+    """A limb cannot reach a point (the message names the limb, the point and the step)."""
