@@ -159,6 +159,54 @@ def _transition(
     return 0
 
 
+def _chain(
+    column: ColumnGeometry,
+    direction: str,
+    tray: int,
+    log_path: str,
+    directory: str,
+    allow_unverified: bool,
+) -> int:
+    import library
+    from player.chain import DIRECTIONS, play_chain
+    from player.verification.heading import HeadingError
+
+    if direction not in DIRECTIONS:
+        raise InputError(f"transition --chain: name: {direction!r}: expected down or up")
+    if not 0 <= tray < column.n_trays - 1:
+        raise InputError(
+            f"{column.source}: tray: {tray}: a transition needs a tray below it (the column "
+            f"has trays 0..{column.n_trays - 1})"
+        )
+    robot = RobotModel()
+    print(
+        f"-> one episode through the manway of tray {tray}: walk in, pre_{direction}, "
+        f"{direction}, post_{direction}, walk out (MuJoCo)",
+        flush=True,
+    )
+    start = time.perf_counter()
+    try:
+        stages = play_chain(
+            robot, column, direction, tray, log_path, directory, allow_unverified=allow_unverified
+        )
+    except (library.LibraryError, HeadingError) as error:
+        raise InputError(str(error)) from None
+    for stage in stages:
+        figures = ", ".join(f"{k} {v:.4g}" for k, v in stage.measured.items())
+        verdict = "PASS" if stage.ok else "FAIL: " + "; ".join(stage.failures)
+        print(
+            f"   {stage.name:<10} {stage.start_time:6.1f}-{stage.end_time:6.1f} s  {figures}  "
+            f"{verdict}",
+            flush=True,
+        )
+    ok = len(stages) == 5 and all(s.ok for s in stages)
+    print(
+        f"{'every stage passed' if ok else 'stopped'}; {time.perf_counter() - start:.0f} s wall;"
+        f" log: {log_path}"
+    )
+    return 0 if ok else 1
+
+
 def _verify(column: ColumnGeometry, directory: str, only: list[str] | None) -> int:
     import library
     from player.verification.verify import verify_library
@@ -250,6 +298,12 @@ def _parser() -> argparse.ArgumentParser:
     transition.add_argument(
         "--log", default=str(Path("logs") / "transition.mcap"), help="MCAP log file to write"
     )
+    transition.add_argument(
+        "--chain",
+        action="store_true",
+        help="one episode: walk to the transition-ready spot, pre-motion, the transition, "
+        "post-motion, walk 0.3 m on the far tray (name: down or up)",
+    )
     verify = commands.add_parser(
         "verify", help="play every library entry at every tray in MuJoCo and record verdicts"
     )
@@ -273,8 +327,12 @@ def main(argv: list[str] | None = None) -> int:
             args.library = str(directory_for(column))
         commands: dict[str, Callable[[], int]] = {
             "mission": lambda: _mission(column, args.log, args.time_per_waypoint),
-            "transition": lambda: _transition(
-                column, args.name, args.tray, args.log, args.library, args.allow_unverified
+            "transition": lambda: (
+                _chain(column, args.name, args.tray, args.log, args.library, args.allow_unverified)
+                if args.chain
+                else _transition(
+                    column, args.name, args.tray, args.log, args.library, args.allow_unverified
+                )
             ),
             "verify": lambda: _verify(column, args.library, args.only),
             "plot": lambda: _plot(column, args.log, args.out),

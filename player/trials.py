@@ -16,17 +16,15 @@ import pinocchio as pin
 
 import library
 from models.column import ColumnGeometry
-from models.contact_points import contact_points_in_world
 from models.robot_model import RobotModel
 from models.rotations import yaw_from_xyzw
 from player.backends import MujocoBackend
 from player.behaviours import PlaybackConfig, PlayTrajectory
-from player.behaviours.support_monitor import SupportMonitor
-from player.behaviours.transition_outcome import ContactMonitor, TransitionOutcome
+from player.behaviours.transition_outcome import TransitionOutcome
 from player.logging import McapLogger
 from player.messages import MotorCommand, RobotState
+from player.playback_meter import PlaybackMeter
 from player.runner import Runner
-from player.verification.plan_contacts import plan_contacts
 
 
 def play_transition(
@@ -72,28 +70,18 @@ def play_transition(
         library.load(name, column=column, directory=directory) if isinstance(name, str) else name
     )
     playback = PlayTrajectory(robot, column, trajectory, tray_index, config, turned=turned)
-    plan = plan_contacts(robot, column, playback.trajectory)
     log = McapLogger(log_path) if log_path is not None else None
     with MujocoBackend(column, robot) as backend:
-        monitor = ContactMonitor(
-            playback.trajectory.schedule,
-            plan,
-            backend.contact_geoms(),
-            start_time=0.0,
-            trajectory_start=playback.trajectory.start_time,
-        )
-        support = SupportMonitor(tuple(backend.contact_geoms()), start_time=0.0)
+        meter = PlaybackMeter(robot, column, playback, backend, start_time=0.0)
 
         def on_tick(state: RobotState, _command: MotorCommand) -> None:
-            monitor.add(state.time, backend.contacts_with_world(), backend.dt)
-            if support.due(state.time):
-                support.add(state.time, backend.support_contacts())
+            meter.on_tick(state)
 
         runner = Runner(backend, robot, log=log, on_tick=on_tick)
         try:
             q0, v0 = playback.initial_state()
             state = runner.adopt(backend.set_state(offset_configuration(q0, start_offset), v0))
-            monitor.start_time = support.start_time = state.time
+            meter.contacts.start_time = meter.support.start_time = state.time
             runner.event(state.time, "transition start", name=trajectory.name, tray=tray_index)
             if unverified:
                 runner.event(state.time, "unverified entry used", text_detail=unverified)
@@ -105,33 +93,7 @@ def play_transition(
                 log.close()
     final = runner.state
     assert final is not None  # adopted above
-    names = plan.names
-    points = contact_points_in_world(robot, final.q, names)
-    errors = {}
-    for c, contact in enumerate(names):
-        tray = int(plan.trays[-1, c])
-        if plan.active[-1, c] and tray >= 0:
-            on_plate = column.is_on_plate(tray, points[c, :2])
-            gap = abs(points[c, 2] - column.trays[tray].height)
-            errors[contact] = gap if on_plate else float("inf")
-    feet = points[[names.index(f) for f in robot.foot_frames], 2]
-    return TransitionOutcome(
-        final_q=final.q.copy(),
-        planned_final_q=playback.trajectory.q[-1].copy(),
-        feet_heights=np.array(feet),
-        contact_errors=errors,
-        max_torque_ratio=result.max_torque_ratio,
-        time_over_torque_limit=result.time_over_torque_limit,
-        max_joint_error=playback.max_joint_error,
-        unscheduled_contacts=dict(monitor.unscheduled),
-        first_unscheduled=dict(monitor.first_unscheduled),
-        fault=fault,
-        support_margin=support.margin,
-        support_margin_time=support.margin_time,
-        support_margin_contacts=support.margin_contacts,
-        foot_slip=dict(support.slip),
-        foot_slip_time=dict(support.slip_time),
-    )
+    return meter.outcome(final, result)
 
 
 def offset_configuration(q: np.ndarray, offset: tuple[float, float, float]) -> np.ndarray:

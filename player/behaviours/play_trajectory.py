@@ -131,7 +131,7 @@ class PlayTrajectory(Behaviour):
         self._ticks = int(round((self.duration + self.config.settle) / dt))
         self.max_torque_ratio = self.max_joint_error = 0.0
         if self.retarget is not None:
-            self.retarget.reset()
+            self.retarget.reset(state.q, self.trajectory.q[0])
         refusal = self.start_refusal(state.q)
         if refusal:
             self.finish(Status.FAILED, refusal)

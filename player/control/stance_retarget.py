@@ -147,13 +147,24 @@ class StanceRetarget:
         self._wheel_frame = robot.frame_id(rd.WHEEL_CONTACT_FRAME)
         self.reset()
 
-    def reset(self) -> None:
-        """Start of a motion: no correction applied, no foothold latched."""
+    def reset(self, q: np.ndarray | None = None, q_first: np.ndarray | None = None) -> None:
+        """Start of a motion: no foothold latched; no correction applied, or, given the
+        measured ``q`` and the first knot ``q_first`` (nq,), the one that makes each leg's
+        first reference its measured posture, so that the reference does not jump at a
+        start from a live robot (a walker's stance a few cm off the knot): the blend to the
+        retargeted posture then starts there."""
         n = len(self.legs)
         self.weights[:] = 0.0
         self.offsets[:] = 0.0
         self._mode: list[str] = ["" for _ in range(n)]
         self._applied = [(0.0, 0.0, 0.0) for _ in range(n)]
+        if q is not None and q_first is not None:
+            for leg_i, i in enumerate(self.q_index):
+                self._applied[leg_i] = (
+                    float(q[i] - q_first[i]),
+                    float(q[i + 1] - q_first[i + 1]),
+                    float(q[i + 2] - q_first[i + 2]),
+                )
         self._frozen = [(0.0, 0.0, 0.0) for _ in range(n)]
         self._offsets_xy = [(0.0, 0.0) for _ in range(n)]
         self._touchdown_turn = [np.eye(3) for _ in range(n)]

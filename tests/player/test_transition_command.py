@@ -55,3 +55,10 @@ def test_up_is_played_unverified_when_allowed_and_logged(
     events = [e.get("text") for e in records["/event"]]
     assert events[0] == "transition start" and events[-1] == "transition end"
     assert "unverified entry used" in events
+
+
+def test_chain_refuses_a_name_other_than_down_or_up(capsys):
+    from player.__main__ import main
+
+    assert main(["transition", "pre_down", "--chain"]) == 2
+    assert "expected down or up" in capsys.readouterr().err

@@ -23,4 +23,4 @@ def test_view_names_a_missing_trajectory():
     result = run("nosuch", "--loops", "1")
     assert result.returncode == 2
     assert "no trajectory named 'nosuch'" in result.stderr
-    assert "available: down, up" in result.stderr
+    assert "available: down, post_down, post_up, pre_down, pre_up, up" in result.stderr

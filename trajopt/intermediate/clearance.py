@@ -26,7 +26,7 @@ from models import RobotModel
 from trajopt.collision_spheres import COLLISION_SPHERES, contact_balls, sphere_index
 from trajopt.exceptions import TrajoptError
 from trajopt.export import rotate_base_and_forces
-from trajopt.intermediate.limb_places import limb_points
+from trajopt.intermediate.contact_band import near_stand, stand_points
 from trajopt.intermediate.sequence_problem import LIMBS
 from trajopt.scene import PLATE_SOLIDS, YAW_TRANSITION_TO_MANWAY, ManwayScene, upper_plate_boxes
 
@@ -74,18 +74,7 @@ def motion_clearance(
     radii = np.array([s.radius for s in COLLISION_SPHERES])
     solids = (*PLATE_SOLIDS, "ceiling")
     ceiling = scene.spacing - scene.thickness
-    # each limb's point, and where it last stood and next stands (None: never)
-    points = np.array([limb_points(robot, qk) for qk in q])
-    before: list[list[np.ndarray | None]] = []
-    last: list[np.ndarray | None] = [None] * len(LIMBS)
-    for k in range(len(q)):
-        last = [points[k, i] if limb in grounded[k] else last[i] for i, limb in enumerate(LIMBS)]
-        before.append(list(last))
-    after: list[list[np.ndarray | None]] = [[]] * len(q)
-    nxt: list[np.ndarray | None] = [None] * len(LIMBS)
-    for k in reversed(range(len(q))):
-        nxt = [points[k, i] if limb in grounded[k] else nxt[i] for i, limb in enumerate(LIMBS)]
-        after[k] = list(nxt)
+    points, before, after = stand_points(robot, q, grounded)
     worst = math.inf
     for k in range(len(q)):
         pin.framesForwardKinematics(model, data, q_transition[k])
@@ -99,12 +88,7 @@ def motion_clearance(
         distance -= (radii + margin)[:, None]
         exempt = np.zeros(len(radii), dtype=bool)
         for i, limb in enumerate(LIMBS):
-            gaps = [
-                np.linalg.norm(points[k, i] - p)
-                for p in (before[k][i], after[k][i])
-                if p is not None
-            ]
-            if limb in grounded[k] or min(gaps, default=np.inf) <= near_plate:
+            if limb in grounded[k] or near_stand(points, before, after, k, i, near_plate):
                 exempt[exempt_by_limb[limb]] = True
         distance[exempt] = np.inf
         low = float(distance.min())

@@ -31,6 +31,7 @@ from models import ColumnGeometry, RobotModel
 from models.robot_description import WHEEL_RADIUS
 from models.robot_model import ARM_FOLDED
 from trajopt.exceptions import ReachError, TrajoptError
+from trajopt.intermediate.contact_band import scheduled_contacts
 from trajopt.intermediate.contact_sequence import (
     ContactSequence,
     SequenceConfig,
@@ -396,7 +397,8 @@ def to_library_trajectory(
     ``v`` is the finite difference of consecutive samples (pinocchio's ``difference``,
     base twist in the base frame), zero at the last; ``tau`` and the contact forces are
     static (:mod:`trajopt.intermediate.statics`); the schedule merges the samples' contact
-    sets, a limb leaving the ground at the sample its swing starts.
+    sets (:func:`~trajopt.intermediate.contact_band.scheduled_contacts`: the limbs on the
+    ground and those within the touch band of their point).
     """
     model = robot.model
     q, t = motion.q, motion.t
@@ -406,7 +408,8 @@ def to_library_trajectory(
     tau, forces = static_torques_and_forces(robot, q, motion.grounded, motion.shares)
     phases: list[library.ContactPhase] = []
     start = 0
-    names = [frozenset(LIBRARY_CONTACT[limb] for limb in g) for g in motion.grounded]
+    scheduled = scheduled_contacts(robot, q, motion.grounded)
+    names = [frozenset(LIBRARY_CONTACT[limb] for limb in g) for g in scheduled]
     # a contact is on over [t_k, t_k+1] when it is on the ground at both ends
     interval = [names[k] & names[k + 1] for k in range(len(q) - 1)]
     for k in range(1, len(interval) + 1):

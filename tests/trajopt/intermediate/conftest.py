@@ -40,4 +40,6 @@ def ends(robot, scene, transitions):
 @pytest.fixture(scope="module")
 def motions(robot, scene, ends):
     config = IntermediateConfig()
-    return {name: build_motion(name, robot, scene, *ends[name], config) for name in INTERMEDIATE_NAMES}
+    return {
+        name: build_motion(name, robot, scene, *ends[name], config) for name in INTERMEDIATE_NAMES
+    }

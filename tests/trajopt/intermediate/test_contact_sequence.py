@@ -26,7 +26,9 @@ def problems(robot, scene, ends):
     config = IntermediateConfig()
     out = {}
     for name, (q_start, q_target) in ends.items():
-        builder = MotionBuilder(robot, q_start, _grounded(robot, scene, q_start), config.timing, name)
+        builder = MotionBuilder(
+            robot, q_start, _grounded(robot, scene, q_start), config.timing, name
+        )
         if builder.anchor["wheel"] is None and "wheel" not in _grounded(robot, scene, q_target):
             _put_wheel_down(builder, _rest_point(builder, scene, config), name)
         out[name] = sequence_problem(name, robot, scene, builder.q, q_target)
@@ -89,7 +91,10 @@ def test_big_m_constants_come_from_the_joint_limits(problems, sequences, robot):
 
 def test_an_impossible_margin_names_the_entry_horizons_and_limbs(problems):
     config = dataclasses.replace(SequenceConfig(), support_margin=0.30)
-    with pytest.raises(SequenceError, match=r"pre_down: no contact sequence moves wheel, FL, FR, RL, RR.*horizons \[6\]"):
+    with pytest.raises(
+        SequenceError,
+        match=r"pre_down: no contact sequence moves wheel, FL, FR, RL, RR.*horizons \[6\]",
+    ):
         solve_contact_sequence(*problems["pre_down"], config)
 
 

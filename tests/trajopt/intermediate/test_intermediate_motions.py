@@ -86,7 +86,9 @@ def test_the_library_entry_is_valid_and_statically_balanced(robot, column, motio
     trajectory = to_library_trajectory(motions[name], robot, column)
     path = library.save(trajectory, tmp_path)
     loaded = library.load(name, robot_hash=robot.content_hash, column=column, directory=tmp_path)
-    assert path.exists() and loaded.metadata.kind == ("pre_motion" if name.startswith("pre") else "post_motion")
+    assert path.exists() and loaded.metadata.kind == (
+        "pre_motion" if name.startswith("pre") else "post_motion"
+    )
     np.testing.assert_allclose(loaded.q, motions[name].q)
     # the contact forces carry the weight and push, the schedule follows the samples
     weight = sum(i.mass for i in robot.model.inertias) * 9.81
