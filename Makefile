@@ -36,8 +36,8 @@ library: $(STAMP)  ## regenerate the library and verify it in MuJoCo: make libra
 	$(PY) -m trajopt build --column $(COLUMN)
 	$(PY) -m player verify --column $(COLUMN)
 
-view: $(STAMP)  ## animate a library trajectory in Meshcat: make view NAME=down
-	$(PY) -m trajopt view $(NAME)
+view: $(STAMP)  ## animate a library entry in Meshcat: make view NAME=pre_down [CHAIN=1]
+	$(PY) -m trajopt view $(NAME) $(if $(CHAIN),--chain)
 
 bench: $(STAMP)  ## run the benchmarks: prints a table, writes bench/results.json
 	$(PY) -m bench

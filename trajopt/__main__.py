@@ -1,7 +1,7 @@
 """``python -m trajopt build|view``: regenerate the transition library, or animate one.
 
 python -m trajopt build [--only NAME] [--column FILE] [--out DIR] [--coarse]
-python -m trajopt view NAME [--column FILE] [--dir DIR] [--loops N]
+python -m trajopt view NAME [--chain] [--column FILE] [--dir DIR] [--loops N]
 """
 
 from __future__ import annotations
@@ -43,6 +43,11 @@ def main(argv: list[str] | None = None) -> int:
     view.add_argument("--column", default=str(DEFAULT_COLUMN_FILE), help="column TOML file")
     view.add_argument("--dir", default=None, help="library directory (default: the library)")
     view.add_argument("--loops", type=int, default=1000, help="times to play it")
+    view.add_argument(
+        "--chain",
+        action="store_true",
+        help="NAME down or up: play pre_NAME, NAME and post_NAME one after the other",
+    )
     args = parser.parse_args(argv)
     from library.exceptions import LibraryError
     from models.exceptions import ModelError
@@ -52,7 +57,10 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "view":
             from trajopt.viewer import play  # Meshcat is loaded only when asked
 
-            play(args.name, column, loops=args.loops, directory=args.dir)
+            names = (
+                [f"pre_{args.name}", args.name, f"post_{args.name}"] if args.chain else args.name
+            )
+            play(names, column, loops=args.loops, directory=args.dir)
             return 0
     except (LibraryError, ModelError) as error:
         print(f"error: {error}", file=sys.stderr)

@@ -29,28 +29,46 @@ def contact_points_in_world(robot: RobotModel, data: pin.Data, q: np.ndarray) ->
 
 
 def play(
-    name: str, column: ColumnGeometry, tray: int = 0, loops: int = 1, directory: str | None = None
+    name: str | list[str],
+    column: ColumnGeometry,
+    tray: int = 0,
+    loops: int = 1,
+    directory: str | None = None,
 ) -> None:
-    """Load ``name``, place it at tray ``tray``'s manway and animate it ``loops`` times."""
+    """Load ``name`` (or each of a list, played one after the other: a pre-motion, its
+    transition and its post-motion), place it at tray ``tray``'s manway and animate it
+    ``loops`` times."""
     robot = RobotModel()
     kwargs = {} if directory is None else {"directory": directory}
-    trajectory = library.trajectory_in_world(
-        library.load(name, robot_hash=robot.content_hash, column=column, **kwargs), column, tray
-    )
+    names = [name] if isinstance(name, str) else list(name)
+    trajectories = [
+        library.trajectory_in_world(
+            library.load(n, robot_hash=robot.content_hash, column=column, **kwargs), column, tray
+        )
+        for n in names
+    ]
     viewer = ColumnViewer(column, robot)
-    print(f"Meshcat: open {viewer.url} ({name}, {trajectory.duration:.2f} s)", flush=True)
+    total = sum(t.duration for t in trajectories)
+    print(f"Meshcat: open {viewer.url} ({', '.join(names)}, {total:.2f} s)", flush=True)
     data = robot.model.createData()
     for _ in range(loops):
-        start = time.perf_counter()
-        while (elapsed := time.perf_counter() - start) <= trajectory.duration:
-            t = trajectory.start_time + elapsed
-            j = int(np.clip(np.searchsorted(trajectory.t, t) - 1, 0, trajectory.n_knots - 2))
-            alpha = (t - trajectory.t[j]) / (trajectory.t[j + 1] - trajectory.t[j])
-            q = pin.interpolate(robot.model, trajectory.q[j], trajectory.q[j + 1], alpha)
-            viewer.display(q)
-            points = contact_points_in_world(robot, data, q)
-            f = trajectory.contact_forces
-            forces = (1 - alpha) * f[j] + alpha * f[j + 1]
-            for c, contact in enumerate(library.CONTACT_NAMES):
-                viewer.draw_arrow(contact, points[c], forces[c], scale=FORCE_SCALE)
-            time.sleep(FRAME_PERIOD)
+        for trajectory in trajectories:
+            _animate(robot, viewer, data, trajectory)
+
+
+def _animate(
+    robot: RobotModel, viewer: ColumnViewer, data: pin.Data, trajectory: library.Trajectory
+) -> None:
+    start = time.perf_counter()
+    while (elapsed := time.perf_counter() - start) <= trajectory.duration:
+        t = trajectory.start_time + elapsed
+        j = int(np.clip(np.searchsorted(trajectory.t, t) - 1, 0, trajectory.n_knots - 2))
+        alpha = (t - trajectory.t[j]) / (trajectory.t[j + 1] - trajectory.t[j])
+        q = pin.interpolate(robot.model, trajectory.q[j], trajectory.q[j + 1], alpha)
+        viewer.display(q)
+        points = contact_points_in_world(robot, data, q)
+        f = trajectory.contact_forces
+        forces = (1 - alpha) * f[j] + alpha * f[j + 1]
+        for c, contact in enumerate(library.CONTACT_NAMES):
+            viewer.draw_arrow(contact, points[c], forces[c], scale=FORCE_SCALE)
+        time.sleep(FRAME_PERIOD)

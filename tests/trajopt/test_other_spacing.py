@@ -1,8 +1,9 @@
 """Another supported tray spacing end to end: the library built from scratch for a column
-20 in apart (the default is 22 in) and verified in MuJoCo, both directions at every tray,
-through the two commands ``make library COLUMN=FILE`` runs.
+20 in apart (the default is 22 in) and verified in MuJoCo, both transitions and the four
+intermediate motions at every tray, through the two commands ``make library COLUMN=FILE``
+runs.
 
-One build (about 4 minutes on two cores) and four physics episodes, once for the module.
+One build (about 4.5 minutes on two cores) and twelve physics episodes, once for the module.
 """
 
 from __future__ import annotations
@@ -33,19 +34,20 @@ def built(tmp_path_factory):
     return load_column(column_file), library_dir, build_code, verify_code
 
 
-def test_both_transitions_are_built(built):
+ENTRIES = ("down", "post_down", "post_up", "pre_down", "pre_up", "up")
+
+
+def test_both_transitions_and_their_intermediate_motions_are_built(built):
     column, library_dir, build_code, _ = built
     assert column.tray_spacing == pytest.approx(0.508)
     assert build_code == 0
-    assert sorted(p.name for p in library_dir.glob("*.npz")) == ["down.npz", "up.npz"]
+    assert sorted(p.stem for p in library_dir.glob("*.npz")) == list(ENTRIES)
 
 
-def test_both_pass_verify_at_every_tray(built):
+def test_every_entry_passes_verify_at_every_tray(built):
     _, library_dir, _, verify_code = built
     recorded = verdicts.read(library_dir)
-    assert sorted((v.entry, v.tray) for v in recorded) == [
-        ("down", 0), ("down", 1), ("up", 0), ("up", 1)
-    ]  # fmt: skip
+    assert sorted((v.entry, v.tray) for v in recorded) == [(e, t) for e in ENTRIES for t in (0, 1)]
     assert [v.failed for v in recorded if not v.passed] == []
     assert all(v.geometry["tray_spacing"] == pytest.approx(0.508) for v in recorded)
     assert verify_code == 0

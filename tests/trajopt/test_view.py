@@ -24,3 +24,9 @@ def test_view_names_a_missing_trajectory():
     assert result.returncode == 2
     assert "no trajectory named 'nosuch'" in result.stderr
     assert "available: down, post_down, post_up, pre_down, pre_up, up" in result.stderr
+
+
+def test_view_chain_loads_the_pre_motion_the_transition_and_the_post_motion():
+    result = run("up", "--chain", "--loops", "0")
+    assert result.returncode == 0, result.stderr
+    assert "(pre_up, up, post_up," in result.stdout

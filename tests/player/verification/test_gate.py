@@ -56,3 +56,13 @@ def test_a_passing_verdict_lets_it_play_and_travels_to_nothing_else(directory):
     assert verdicts.file_hash(directory / "down.npz") != verdicts.read(directory)[0].file_hash
     with pytest.raises(verdicts.UnverifiedError, match="never verified"):
         verified_entry(robot, column, "down", 0, directory)
+
+
+@pytest.mark.parametrize("name", library.available())
+@pytest.mark.parametrize("tray", [0, 1])
+def test_every_committed_entry_is_verified_as_committed(name, tray):
+    """The committed library passes its own gate: each file, as it is now, has a passing
+    verdict for this robot, this controller and the default column's geometry (a file or
+    controller change without ``make library`` fails here)."""
+    entry = verified_entry(RobotModel(), default_column(), name, tray)
+    assert entry.verified and entry.turned == (tray == 1)
