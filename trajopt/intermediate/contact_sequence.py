@@ -406,7 +406,7 @@ def solve_contact_sequence(
     left = [LIMBS[i] for i in range(len(LIMBS)) if must_move[i]]
     raise SequenceError(
         f"{problem.name}: no contact sequence moves {', '.join(left)} to their targets with "
-        f"the CoM {config.support_margin * 100:.0f} cm inside the support and every foot in "
+        f"the CoM {config.support_margin * 100:.1f} cm inside the support and every foot in "
         f"reach: horizons {tried} tried (SCIP: {', '.join(statuses)}); the largest is "
         f"max_horizon = {config.max_horizon}",
         problem=problem,
