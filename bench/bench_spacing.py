@@ -1,8 +1,8 @@
 """The supported tray spacings (``trajopt.scene.SUPPORTED_TRAY_SPACING``): the library built
 from scratch and verified in MuJoCo for columns that differ from the default only in their
 tray spacing, 20, 22 and 26 in (each as ``make library COLUMN=FILE`` would, into a
-temporary directory): per entry its solve time, IPOPT iterations and the verdict of every
-(entry, tray) play."""
+temporary directory): per entry (transitions and intermediate motions) its solve time,
+IPOPT iterations or SCIP nodes, and the verdict of every (entry, tray) play."""
 
 from __future__ import annotations
 
@@ -33,9 +33,11 @@ def run() -> dict[str, dict]:
             results = verify_library(robot, column, directory)
         for row in rows:
             figures[f"{tag}_{row.name}_solve_time"] = _figure(
-                row.solve_time, "s", f"IPOPT {row.status}, max violation {row.max_violation:.1e}"
+                row.solve_time, "s", f"{row.status}, max violation {row.max_violation:.1e}"
             )
-            figures[f"{tag}_{row.name}_iterations"] = _figure(row.iterations, "-", "IPOPT")
+            figures[f"{tag}_{row.name}_iterations"] = _figure(
+                row.iterations, "-", "IPOPT iterations, or SCIP nodes for an intermediate motion"
+            )
             plays = [r.verdict for r in results if r.verdict.entry == row.name]
             failed = "; ".join(f"tray {v.tray}: {', '.join(v.failed)}" for v in plays if v.failed)
             figures[f"{tag}_{row.name}_verified"] = _figure(
