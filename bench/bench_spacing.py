@@ -1,6 +1,6 @@
 """The supported tray spacings (``trajopt.scene.SUPPORTED_TRAY_SPACING``): the library built
 from scratch and verified in MuJoCo for columns that differ from the default only in their
-tray spacing, 20, 22 and 26 in (each as ``make library COLUMN=FILE`` would, into a
+tray spacing, 22, 24 and 26 in (each as ``make library COLUMN=FILE`` would, into a
 temporary directory): per entry (transitions and intermediate motions) its solve time,
 IPOPT iterations or SCIP nodes, and the verdict of every (entry, tray) play."""
 
@@ -14,7 +14,7 @@ from models import INCH, RobotModel, default_column
 from player.verification.verify import verify_library
 from trajopt.build import build_library
 
-SPACINGS = (20.0, 22.0, 26.0)  # [in]
+SPACINGS = (22.0, 24.0, 26.0)  # [in]
 
 
 def _figure(value: float, unit: str, note: str) -> dict:

@@ -68,7 +68,15 @@ def main(argv: list[str] | None = None) -> int:
 
     import library
     from trajopt.build import build_library, format_table
+    from trajopt.exceptions import TrajoptError
     from trajopt.pipeline import PipelineConfig
+    from trajopt.scene import ManwayScene
+
+    try:  # a column the library cannot serve is bad input: refused before any solve
+        ManwayScene.from_column(column).check_column(column, 0)
+    except TrajoptError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
 
     out = Path(args.out) if args.out else library.directory_for(column)
     out.mkdir(parents=True, exist_ok=True)

@@ -45,9 +45,11 @@ from models import INCH, ColumnGeometry
 from trajopt.exceptions import TrajoptError
 
 EXTENT = 1.0  # [m] how far the modelled upper plate reaches beyond the hole
-# [m] the tray spacings whose transitions the toolkit builds and verifies (README); real
-# columns are commonly 18-30 in apart
-SUPPORTED_TRAY_SPACING = (20.0 * INCH, 26.0 * INCH)
+# [m] the tray spacings whose library (transitions and intermediate motions) the toolkit
+# builds and verifies (README); real columns are commonly 18-30 in apart. Not 20 in: the
+# walker's stance with the arm folded forward stands 0.516 m tall, and its wheel would
+# touch a tray 20 in above (the transitions alone built and verified at 20 in).
+SUPPORTED_TRAY_SPACING = (22.0 * INCH, 26.0 * INCH)
 # The solids a collision ball keeps clear of, in the column order of
 # ``KnotFunctions.collision``: the upper plate's four boxes, then the lower plate.
 PLATE_SOLIDS = ("near", "far", "left", "right", "lower")

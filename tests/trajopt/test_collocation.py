@@ -134,14 +134,14 @@ def test_landing_region_beyond_the_lower_tray_is_refused() -> None:
         ManwayScene.from_column(small).check_column(small, 0)
 
 
-@pytest.mark.parametrize("inches", [19.0, 27.0])
+@pytest.mark.parametrize("inches", [20.0, 27.0])
 def test_a_tray_spacing_outside_the_supported_range_is_refused(inches: float) -> None:
     column = dataclasses.replace(default_column(), tray_spacing=inches * INCH)
-    with pytest.raises(TrajoptError, match=rf"spacing {inches:.1f} in .* supported range 20-26 in"):
+    with pytest.raises(TrajoptError, match=rf"spacing {inches:.1f} in .* supported range 22-26 in"):
         ManwayScene.from_column(column).check_column(column, 0)
 
 
-@pytest.mark.parametrize("inches", [20.0, 26.0])
+@pytest.mark.parametrize("inches", [22.0, 26.0])
 def test_the_ends_of_the_supported_range_are_accepted(inches: float) -> None:
     column = dataclasses.replace(default_column(), tray_spacing=inches * INCH)
     ManwayScene.from_column(column).check_column(column, 0)

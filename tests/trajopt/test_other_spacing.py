@@ -1,53 +1,25 @@
-"""Another supported tray spacing end to end: the library built from scratch for a column
-20 in apart (the default is 22 in) and verified in MuJoCo, both transitions and the four
-intermediate motions at every tray, through the two commands ``make library COLUMN=FILE``
-runs.
+"""A column whose tray spacing the library does not support is refused by ``make library``'s
+build, naming the spacing and the range, before anything is solved or written.
 
-One build (about 4.5 minutes on two cores) and twelve physics episodes, once for the module.
-"""
+20 in is below the range: the transitions built and verified there (session 8), but the
+walker's stance, the arm folded forward, stands 0.516 m tall and its wheel would touch a
+tray 0.508 m above (``tests/trajopt/intermediate``: the stowed robot against the tray
+above)."""
 
 from __future__ import annotations
 
-import pytest
-
-from library import verdicts
-from models.column import DEFAULT_COLUMN_FILE, load_column
-from player.__main__ import main as player_main
+from models.column import DEFAULT_COLUMN_FILE
 from trajopt.__main__ import main as trajopt_main
 
-pytestmark = pytest.mark.slow
-SPACING = "20 in"
 
-
-@pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("spacing")
+def test_a_20_in_column_is_refused_naming_the_spacing_and_the_range(tmp_path, capsys):
     text = DEFAULT_COLUMN_FILE.read_text()
     assert 'tray_spacing = "22 in"' in text
-    column_file = folder / "column.toml"
-    column_file.write_text(text.replace('tray_spacing = "22 in"', f'tray_spacing = "{SPACING}"'))
-    library_dir = folder / "library"
-    build_code = trajopt_main(["build", "--column", str(column_file), "--out", str(library_dir)])
-    verify_code = player_main(
-        ["verify", "--column", str(column_file), "--library", str(library_dir)]
-    )
-    return load_column(column_file), library_dir, build_code, verify_code
-
-
-ENTRIES = ("down", "post_down", "post_up", "pre_down", "pre_up", "up")
-
-
-def test_both_transitions_and_their_intermediate_motions_are_built(built):
-    column, library_dir, build_code, _ = built
-    assert column.tray_spacing == pytest.approx(0.508)
-    assert build_code == 0
-    assert sorted(p.stem for p in library_dir.glob("*.npz")) == list(ENTRIES)
-
-
-def test_every_entry_passes_verify_at_every_tray(built):
-    _, library_dir, _, verify_code = built
-    recorded = verdicts.read(library_dir)
-    assert sorted((v.entry, v.tray) for v in recorded) == [(e, t) for e in ENTRIES for t in (0, 1)]
-    assert [v.failed for v in recorded if not v.passed] == []
-    assert all(v.geometry["tray_spacing"] == pytest.approx(0.508) for v in recorded)
-    assert verify_code == 0
+    column_file = tmp_path / "column.toml"
+    column_file.write_text(text.replace('tray_spacing = "22 in"', 'tray_spacing = "20 in"'))
+    out = tmp_path / "library"
+    code = trajopt_main(["build", "--column", str(column_file), "--out", str(out)])
+    assert code == 2
+    error = capsys.readouterr().err
+    assert "tray spacing 20.0 in (0.508 m) is outside the supported range 22-26 in" in error
+    assert not list(out.glob("*.npz"))

@@ -25,7 +25,7 @@ from trajopt.solution import TransitionSolution
 from trajopt.solve import SolverConfig, max_violation, set_guess
 from trajopt.transitions import transition_specs
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.longest]
 RESOLUTION = 1.0  # [-] the library's own (21 intervals): at 3/4 (`--coarse`) the fine stage stalled
 # with the ready stance's wider edge margin (22 min in CI), and the full one solves in ~160 s
 TOLERANCE = 1e-6  # [SI] constraint violation accepted at the solution

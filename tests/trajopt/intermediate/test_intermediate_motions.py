@@ -96,3 +96,21 @@ def test_the_library_entry_is_valid_and_statically_balanced(robot, column, motio
     assert loaded.contact_forces[:, :, 2].min() > -1e-6
     assert loaded.schedule.phases[0].start == 0.0
     assert loaded.schedule.phases[-1].end == pytest.approx(loaded.t[-1])
+
+
+def test_the_stowed_robot_fits_under_the_next_tray_down_to_the_supported_spacing(robot):
+    """At the smallest supported spacing the walker's stance (arm folded forward) clears
+    the tray above by the 1 cm margin; at 20 in the folded arm's wheel would touch it."""
+    import dataclasses
+
+    from trajopt.scene import SUPPORTED_TRAY_SPACING, ManwayScene
+
+    stand = robot.standing_configuration(0.0, 0.6, -np.pi / 2)[None, :]
+    grounded = [frozenset(LIMBS[1:])]
+    low = dataclasses.replace(ManwayScene(), spacing=SUPPORTED_TRAY_SPACING[0])
+    assert motion_clearance(robot, low, stand, grounded, 0.01, name="stance") >= 0.0
+    tight = dataclasses.replace(ManwayScene(), spacing=20 * 0.0254)
+    with pytest.raises(
+        TrajoptError, match=r"arm_wheel is within 1 cm of the ceiling \(the tray above\)"
+    ):
+        motion_clearance(robot, tight, stand, grounded, 0.01, name="stance")
