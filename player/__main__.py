@@ -65,12 +65,14 @@ def _mission(column: ColumnGeometry, log_path: str, time_per_waypoint: float) ->
     from player.runner import Runner
 
     print(
-        "PLACEHOLDER: the full mission state machine (pre-motion, transitions between "
-        "trays, post-motion) has not landed yet. This plays its perception and locomotion "
-        "parts in MuJoCo: the robot finds the manway with its depth camera (sweeping its body "
-        "yaw +-0.3 rad), then walks the top tray's inspection route around it under the CBF "
-        "safety filter (built from the perceived corners), footstep replanning and the "
-        "whole-body controller, to the approach point in front of the manway.",
+        "PLACEHOLDER: the mission state machine that takes the robot through the trays has "
+        "not landed yet (one manway's walk, pre-motion, transition, post-motion and walk "
+        "play chained in `python -m player transition down --chain`). This plays the "
+        "mission's perception and locomotion parts in MuJoCo: the robot finds the manway "
+        "with its depth camera (sweeping its body yaw +-0.3 rad), then walks the top tray's "
+        "inspection route around it under the CBF safety filter (built from the perceived "
+        "corners), footstep replanning and the whole-body controller, to the approach point "
+        "in front of the manway.",
         flush=True,
     )
     robot = RobotModel()
