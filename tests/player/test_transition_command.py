@@ -62,3 +62,17 @@ def test_chain_refuses_a_name_other_than_down_or_up(capsys):
 
     assert main(["transition", "pre_down", "--chain"]) == 2
     assert "expected down or up" in capsys.readouterr().err
+
+
+def test_chain_refuses_an_unverified_entry_before_the_robot_moves(tmp_path, capsys):
+    """A library whose pre_down has no verdict: the chain does not start (exit 2)."""
+    import shutil
+
+    import library
+    from player.__main__ import main
+
+    for name in ("pre_down", "down", "post_down"):
+        shutil.copy(library.DATA_DIR / f"{name}.npz", tmp_path / f"{name}.npz")
+    code = main(["transition", "down", "--chain", "--library", str(tmp_path)])
+    assert code == 2
+    assert "pre_down" in capsys.readouterr().err
