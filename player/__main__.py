@@ -170,16 +170,13 @@ def _chain(
     allow_unverified: bool,
 ) -> int:
     import library
-    from player.chain import DIRECTIONS, play_chain
+    from player.chain import check_chain, play_chain
     from player.verification.heading import HeadingError
 
-    if direction not in DIRECTIONS:
-        raise InputError(f"transition --chain: name: {direction!r}: expected down or up")
-    if not 0 <= tray < column.n_trays - 1:
-        raise InputError(
-            f"{column.source}: tray: {tray}: a transition needs a tray below it (the column "
-            f"has trays 0..{column.n_trays - 1})"
-        )
+    try:
+        check_chain(column, direction, tray)
+    except ValueError as error:
+        raise InputError(f"transition --chain: {error}") from None
     robot = RobotModel()
     print(
         f"-> one episode through the manway of tray {tray}: walk in, pre_{direction}, "

@@ -99,6 +99,18 @@ def _heading(q: np.ndarray) -> np.ndarray:
     return np.array([math.cos(yaw), math.sin(yaw)])
 
 
+def check_chain(column: ColumnGeometry, direction: str, tray_index: int) -> None:
+    """Raise ValueError, naming it, if ``direction`` is not down or up or tray
+    ``tray_index`` has no tray below it."""
+    if direction not in DIRECTIONS:
+        raise ValueError(f"direction {direction!r}: expected down or up")
+    if not 0 <= tray_index < column.n_trays - 1:
+        raise ValueError(
+            f"tray {tray_index}: a transition needs a tray below it (the column has trays "
+            f"0..{column.n_trays - 1})"
+        )
+
+
 def play_chain(
     robot: RobotModel,
     column: ColumnGeometry,
@@ -119,13 +131,7 @@ def play_chain(
         library.LibraryError: an entry is missing, corrupt or unverified (unless allowed).
     """
     config = config or ChainConfig()
-    if direction not in DIRECTIONS:
-        raise ValueError(f"direction {direction!r}: expected one of {DIRECTIONS}")
-    if not 0 <= tray_index < column.n_trays - 1:
-        raise ValueError(
-            f"tray {tray_index}: a transition needs a tray below it (the column has trays "
-            f"0..{column.n_trays - 1})"
-        )
+    check_chain(column, direction, tray_index)
     names = (f"pre_{direction}", direction, f"post_{direction}")
     entries = [
         verified_entry(robot, column, n, tray_index, directory, allow_unverified, config.playback)

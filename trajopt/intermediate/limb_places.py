@@ -14,6 +14,7 @@ import pinocchio as pin
 
 from models import RobotModel
 from models.robot_description import ARM_JOINTS, FOOT_RADIUS, LEG_NAMES, WHEEL_RADIUS
+from models.rotations import yaw_from_xyzw
 from trajopt.intermediate.sequence_problem import LIMBS, SequenceProblem
 from trajopt.scene import ManwayScene
 
@@ -62,8 +63,7 @@ def on_plate(points: np.ndarray, scene: ManwayScene) -> np.ndarray:
 
 def base_pose(q: np.ndarray) -> np.ndarray:
     """[m, m, rad] (3,) base x, y, yaw of ``q``."""
-    rotation = pin.Quaternion(q[6], q[3], q[4], q[5]).toRotationMatrix()
-    return np.array([q[0], q[1], np.arctan2(rotation[1, 0], rotation[0, 0])])
+    return np.array([q[0], q[1], yaw_from_xyzw(q[3:7])])
 
 
 def _in_base(point: np.ndarray, pose: np.ndarray) -> np.ndarray:
@@ -102,6 +102,7 @@ def sequence_problem(
     """
     points_start, points_target = limb_points(robot, q_start), limb_points(robot, q_target)
     pose_start, pose_target = base_pose(q_start), base_pose(q_target)
+    plate_start, plate_target = on_plate(points_start, scene), on_plate(points_target, scene)
     stand = robot.standing_configuration()
     anchors = limb_points(robot, stand)[:, :2]
     anchors[0] = [
@@ -120,7 +121,7 @@ def sequence_problem(
                 _in_base(points_target[i], pose_target) - anchors[i],
             ]
         )
-        plate = np.array([on_plate(points_start, scene)[i], on_plate(points_target, scene)[i]])
+        plate = np.array([plate_start[i], plate_target[i]])
         if plate.any():
             offsets = offsets[plate]
         margin = wheel_reach_margin if limb == "wheel" else reach_margin
@@ -138,8 +139,8 @@ def sequence_problem(
         base_target=pose_target,
         limb_start=points_start[:, :2].copy(),
         limb_target=points_target[:, :2].copy(),
-        start_on_plate=on_plate(points_start, scene),
-        target_on_plate=on_plate(points_target, scene),
+        start_on_plate=plate_start,
+        target_on_plate=plate_target,
         anchor_in_base=anchors,
         reach_low=low,
         reach_high=high,

@@ -28,6 +28,7 @@ import numpy as np
 import pinocchio as pin
 
 from models import RobotModel
+from models.rotations import yaw_from_xyzw
 from trajopt.intermediate.limb_ik import place_limb
 from trajopt.intermediate.limb_places import limb_points, limb_q_indices
 from trajopt.intermediate.sequence_problem import LIMBS
@@ -142,8 +143,7 @@ class MotionBuilder:
 
     def base_pose(self) -> np.ndarray:
         """[m, m, m, rad] (4,) x, y, z, yaw of the current base (roll and pitch are zero)."""
-        rotation = pin.Quaternion(self.q[6], self.q[3], self.q[4], self.q[5]).toRotationMatrix()
-        return np.array([*self.q[:3], math.atan2(rotation[1, 0], rotation[0, 0])])
+        return np.array([*self.q[:3], yaw_from_xyzw(self.q[3:7])])
 
     # ------------------------------------------------------------------ segments
     def shift(self, pose: np.ndarray, duration: float | None = None) -> None:

@@ -4,18 +4,16 @@ MuJoCo episode, up to tray 0 (by the command) and tray 1 (by ``play_chain``)."""
 
 from __future__ import annotations
 
-import contextlib
-import io
-
 import pytest
 
 from models import RobotModel
 from models.column import default_column
-from player.__main__ import main
 from player.chain import play_chain
 from tests.player.chain.chain_checks import (
     check_every_stage_passed,
     check_pre_and_post_kept_their_support,
+    check_the_command_passed,
+    run_command,
 )
 
 pytestmark = pytest.mark.slow
@@ -23,11 +21,7 @@ pytestmark = pytest.mark.slow
 
 @pytest.fixture(scope="module")
 def command(tmp_path_factory):
-    log = tmp_path_factory.mktemp("chain") / "up0.mcap"
-    out = io.StringIO()
-    with contextlib.redirect_stdout(out):
-        code = main(["transition", "up", "--chain", "--tray", "0", "--log", str(log)])
-    return code, out.getvalue(), log
+    return run_command(tmp_path_factory.mktemp("chain"), "up")
 
 
 @pytest.fixture(scope="module")
@@ -36,12 +30,7 @@ def tray1():
 
 
 def test_the_command_passes_every_stage_and_says_so(command):
-    code, text, log = command
-    assert code == 0, text
-    for stage in ("walk in", "pre_up", "up", "post_up", "walk out"):
-        assert f"   {stage}" in text
-    assert text.count("PASS") == 5 and "every stage passed" in text
-    assert log.stat().st_size > 0
+    check_the_command_passed(command, "up")
 
 
 def test_tray_1_passes_every_stage_in_one_episode(tray1):
