@@ -19,93 +19,76 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen depth camera; must preced
 from library import directory_for  # noqa: E402
 from models.column import DEFAULT_COLUMN_FILE, ColumnGeometry, load_column  # noqa: E402
 from models.exceptions import ModelError  # noqa: E402
-from models.robot_model import RobotModel, base_roll_pitch  # noqa: E402
-
-SEARCH_LINE = (
-    "-> searching for the manway: body yaw sweep +-0.3 rad, depth camera, 100 measurements"
-)
+from models.robot_model import RobotModel  # noqa: E402
+from player.mission.mission_file import DEFAULT_MISSION_FILE  # noqa: E402
 
 
 class InputError(Exception):
     """Bad input from the user: the message is the one line printed after ``error:``."""
 
 
-def _print_event(event) -> None:  # noqa: ANN001 - a player.behaviours.Event
-    """The mission's progress lines."""
-    fields = event.fields
-    if event.text == "search start":
-        print(SEARCH_LINE, flush=True)
-    elif event.text == "manway found":
-        print(
-            f"   found after {fields['images']} images ({event.time:.1f} s): size "
-            f"{fields['length']:.3f} x {fields['width']:.3f} m; the safety filter now uses the "
-            f"perceived corners (worst {1000 * fields['corner_error']:.1f} mm from the true ones)",
-            flush=True,
+def _mission(args: argparse.Namespace) -> int:
+    import library
+    from player.mission.mission_file import (
+        MissionConfigError,
+        check_mission_in_column,
+        check_route,
+        load_mission,
+    )
+    from player.mission.run import Push, play_mission
+    from player.verification.heading import HeadingError
+
+    if args.backend != "sim":
+        raise InputError(
+            f"--backend {args.backend}: only 'sim' (MuJoCo) is available; the robot backend "
+            "is issue 18"
         )
-    elif event.text == "goal":
-        x, y = fields["goal"]
-        print(f"-> {fields['name']} at ({x:+.3f}, {y:+.3f}) m", flush=True)
-    elif event.text == "reached":
-        print(
-            f"   reached in {event.time:6.1f} s sim: base {1000 * fields['distance']:.0f} mm "
-            f"from the goal, h1 = {fields['h1']:.3f}, h2 = {fields['h2']:.3f}",
-            flush=True,
-        )
-    elif event.text in ("fault", "behaviour failed"):
-        action = fields.get("action", "hold")
-        what = "damping the joints" if action == "damp" else "holding the posture"
-        print(f"FAULT: {fields['text_detail']}; {what}", flush=True)
-
-
-def _mission(column: ColumnGeometry, log_path: str, time_per_waypoint: float) -> int:
-    from player.backends import MujocoBackend
-    from player.locomotion import LocomotionStack, default_route
-    from player.logging import McapLogger
-    from player.mission import TrayWalkConfig, walk_tray
-    from player.runner import Runner
-
+    try:
+        push = Push.parse(args.push) if args.push else None
+        mission = load_mission(args.mission)
+        column = load_column(args.column or mission.column_file)
+        check_mission_in_column(mission, column)
+        check_route(mission, column)
+    except (MissionConfigError, ValueError) as error:
+        raise InputError(str(error)) from None
+    directory = args.library or str(directory_for(column))
+    out = Path(args.out or Path("runs") / time.strftime("%Y%m%d-%H%M%S"))
     print(
-        "PLACEHOLDER: the mission state machine that takes the robot through the trays has "
-        "not landed yet (one manway's walk, pre-motion, transition, post-motion and walk "
-        "play chained in `python -m player transition down --chain`). This plays the "
-        "mission's perception and locomotion parts in MuJoCo: the robot finds the manway "
-        "with its depth camera (sweeping its body yaw +-0.3 rad), then walks the top tray's "
-        "inspection route around it under the CBF safety filter (built from the perceived "
-        "corners), footstep replanning and the whole-body controller, to the approach point "
-        "in front of the manway.",
+        f"-> mission {mission.source}: trays {mission.trays} ({mission.direction}), column "
+        f"{column.source}, seed {args.seed}; writing {out}/",
         flush=True,
     )
-    robot = RobotModel()
-    start = time.perf_counter()
-    with MujocoBackend(column, robot) as backend, McapLogger(log_path) as log:
-        assert backend.depth_camera is not None
-        runner = Runner(backend, robot, log=log, on_event=_print_event)
-        state = runner.reset()
-        runner.event(state.time, "start", column=column.source)
-        stack = LocomotionStack.create(column, robot, 0, backend.dt)
-        outcome = walk_tray(
-            runner,
-            stack,
-            robot,
+    try:
+        outcome = play_mission(
+            mission,
             column,
-            0,
-            backend.depth_camera,
-            default_route(column, 0),
-            TrayWalkConfig(time_per_waypoint=time_per_waypoint),
+            out,
+            directory,
+            seed=args.seed,
+            allow_unverified=args.allow_unverified,
+            view=args.view,
+            push=push,
+            on_progress=lambda line: print(line, flush=True),
         )
-        assert runner.state is not None
-        final = runner.state
-        runner.event(final.time, "done" if outcome.ok else "stopped", reason=outcome.reason)
-    if not outcome.ok:
-        print(f"stopped: {outcome.reason}; log: {log_path}", flush=True)
-        return 1
-    wall = time.perf_counter() - start
-    roll = base_roll_pitch(final.q)[0]
+    except (library.LibraryError, HeadingError, ValueError) as error:
+        raise InputError(str(error)) from None
+    result, data = outcome.result, outcome.summary
+    if result.success:
+        print(
+            f"mission complete: trays {result.trays_inspected} inspected, {result.sim_time:.1f} s "
+            f"simulated in {result.wall_time:.1f} s wall (x{data['realtime_factor']:.2f}); "
+            f"min h1 {data['min_h1']:.3f}, min h2 {data['min_h2']:.3f} at the measured base; "
+            f"{result.unsafe_footholds} unsafe footholds; report: {out / 'report.html'}",
+            flush=True,
+        )
+        return 0
+    halted = result.halted or {}
     print(
-        f"walked {final.time:.1f} s simulated in {wall:.1f} s wall; final roll "
-        f"{roll:+.3f} rad; log: {log_path} (picture: python -m player plot {log_path})"
+        f"HALTED in {halted.get('state')} at {halted.get('time', 0.0):.1f} s: "
+        f"{halted.get('reason')}; log and report in {out}/",
+        flush=True,
     )
-    return 0
+    return 1
 
 
 def _transition(
@@ -245,16 +228,23 @@ def _verify(column: ColumnGeometry, directory: str, only: list[str] | None) -> i
     return 0 if results and passed == len(results) else 1
 
 
-def _plot(column: ColumnGeometry, log: str, out: str | None) -> int:
-    from player.mission_plot import plot_mission
+def _report(run_dir: str, column_file: str | None) -> int:
+    import json
 
-    if not Path(log).is_file():
-        raise InputError(f"{log}: no such log file")
+    from player.mission.report import write_report
+
+    folder = Path(run_dir)
+    if not (folder / "mission.mcap").is_file():
+        raise InputError(f"{folder}: no mission.mcap (a run folder written by `mission`)")
+    summary = folder / "summary.json"
+    if column_file is None and summary.is_file():
+        column_file = json.loads(summary.read_text()).get("column")
+    column = load_column(column_file or DEFAULT_COLUMN_FILE)
     try:
-        written = plot_mission(log, column, out or str(Path(log).with_suffix(".png")))
+        written = write_report(folder, column)
     except ValueError as error:
         raise InputError(str(error)) from None
-    print(f"wrote {written}")
+    print(f"wrote {folder / 'report.png'} and {written}")
     return 0
 
 
@@ -270,15 +260,6 @@ def _parser() -> argparse.ArgumentParser:
     def column_option(command: argparse.ArgumentParser) -> None:
         command.add_argument("--column", default=str(DEFAULT_COLUMN_FILE), help="column TOML file")
 
-    mission = commands.add_parser("mission", help="play the default inspection mission")
-    column_option(mission)
-    mission.add_argument(
-        "--log", default=str(Path("logs") / "mission.mcap"), help="MCAP log file to write"
-    )
-    mission.add_argument(
-        "--time-per-waypoint", type=float, default=90.0, help="robot time per waypoint [s]"
-    )
-
     def library_options(command: argparse.ArgumentParser) -> None:
         command.add_argument(
             "--library", default=None, help="trajectory library (default: the column's)"
@@ -288,6 +269,24 @@ def _parser() -> argparse.ArgumentParser:
             action="store_true",
             help="play entries without a passing verdict (experiments; logged)",
         )
+
+    mission = commands.add_parser(
+        "mission", help="play an inspection mission (default: three trays)"
+    )
+    mission.add_argument("--mission", default=str(DEFAULT_MISSION_FILE), help="mission TOML file")
+    mission.add_argument("--column", default=None, help="column TOML file (default: the mission's)")
+    mission.add_argument("--backend", default="sim", help="sim (MuJoCo)")
+    mission.add_argument("--out", default=None, help="run folder (default: runs/<timestamp>)")
+    mission.add_argument("--seed", type=int, default=0, help="seed of every random draw")
+    mission.add_argument("--view", action="store_true", help="stream the mission to Meshcat")
+    mission.add_argument(
+        "--push",
+        default=None,
+        metavar="NAME:TIME:NEWTONS",
+        help="shove the trunk TIME s into entry NAME (testing the halt path)",
+    )
+
+    library_options(mission)
 
     transition = commands.add_parser("transition", help="play a library transition in MuJoCo")
     transition.add_argument("name", help="library trajectory, e.g. down or up")
@@ -311,21 +310,29 @@ def _parser() -> argparse.ArgumentParser:
         "--library", default=None, help="trajectory library (default: the column's)"
     )
     verify.add_argument("--only", nargs="*", default=None, help="entry names to verify")
-    plot = commands.add_parser("plot", help="draw a mission log as a PNG")
-    plot.add_argument("log", help="MCAP log written by `mission`")
-    column_option(plot)
-    plot.add_argument("--out", default=None, help="PNG to write (default: beside the log)")
+    commands.add_parser("states", help="print the mission state machine (Mermaid, for the README)")
+    report = commands.add_parser("report", help="draw a run's report (report.png, report.html)")
+    report.add_argument("dir", help="run folder written by `mission`")
+    report.add_argument("--column", default=None, help="column TOML file (default: the run's)")
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     try:
         args = _parser().parse_args(argv)
+        if args.command == "mission":
+            return _mission(args)
+        if args.command == "states":
+            from player.mission.states import mermaid
+
+            print(f"```mermaid\n{mermaid()}\n```")
+            return 0
+        if args.command == "report":
+            return _report(args.dir, args.column)
         column = load_column(args.column)
         if getattr(args, "library", "") is None:
             args.library = str(directory_for(column))
         commands: dict[str, Callable[[], int]] = {
-            "mission": lambda: _mission(column, args.log, args.time_per_waypoint),
             "transition": lambda: (
                 _chain(column, args.name, args.tray, args.log, args.library, args.allow_unverified)
                 if args.chain
@@ -334,7 +341,6 @@ def main(argv: list[str] | None = None) -> int:
                 )
             ),
             "verify": lambda: _verify(column, args.library, args.only),
-            "plot": lambda: _plot(column, args.log, args.out),
         }
         return commands[args.command]()
     except (InputError, ModelError) as error:

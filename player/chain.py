@@ -42,7 +42,7 @@ from player.messages import MotorCommand, RobotState
 from player.playback_meter import PlaybackMeter
 from player.runner import Runner
 from player.verification.criteria import VerifyCriteria, judge
-from player.verification.gate import verified_entry
+from player.verification.gate import VerifiedEntry, verified_entry
 
 DIRECTIONS = ("down", "up")
 # [-, m^2] h1 and h2 at the walk-in's start: this much behind the knot, else the side with
@@ -111,6 +111,129 @@ def check_chain(column: ColumnGeometry, direction: str, tray_index: int) -> None
         )
 
 
+@dataclass(frozen=True, slots=True)
+class ChainPlan:
+    """The three playbacks of one manway crossing, cleared and ready to play.
+
+    Attributes:
+        direction: ``"down"`` or ``"up"``.
+        tray: the tray whose manway is crossed.
+        entries: the pre-motion, the transition and the post-motion, as cleared by the gate.
+        playbacks: their behaviours, in the world frame at ``tray`` and the chosen heading.
+        start_tray: the tray the crossing starts on.
+        end_tray: ... and ends on.
+    """
+
+    direction: str
+    tray: int
+    entries: tuple[VerifiedEntry, ...]
+    playbacks: tuple[PlayTrajectory, ...]
+    start_tray: int
+    end_tray: int
+
+    @property
+    def first(self) -> np.ndarray:
+        """(nq,) the pre-motion's first knot (world): the transition-ready pose."""
+        return self.playbacks[0].trajectory.q[0]
+
+    @property
+    def last(self) -> np.ndarray:
+        """(nq,) the post-motion's last knot (world): the walker's stance on the far tray."""
+        return self.playbacks[-1].trajectory.q[-1]
+
+
+def plan_chain(
+    robot: RobotModel,
+    column: ColumnGeometry,
+    direction: str,
+    tray_index: int,
+    directory: str | Path = library.DATA_DIR,
+    allow_unverified: bool = False,
+    playback: PlaybackConfig | None = None,
+) -> ChainPlan:
+    """Load and clear ``pre_<direction>``, ``<direction>``, ``post_<direction>`` for the
+    manway of tray ``tray_index``.
+
+    Raises:
+        ValueError: ``direction`` is not ``down`` or ``up``, or the tray has none below.
+        library.LibraryError: an entry is missing, corrupt or unverified (unless allowed),
+            or the three would not join (different headings).
+        HeadingError: no heading puts an entry on solid plate there.
+    """
+    playback = playback or PlaybackConfig()
+    check_chain(column, direction, tray_index)
+    names = (f"pre_{direction}", direction, f"post_{direction}")
+    entries = tuple(
+        verified_entry(robot, column, n, tray_index, directory, allow_unverified, playback)
+        for n in names
+    )
+    turned = entries[1].turned
+    for entry in entries:
+        if entry.turned != turned:
+            raise library.LibraryError(
+                f"{entry.trajectory.name} plays turned={entry.turned} at tray {tray_index}, "
+                f"{direction} turned={turned}: the chain would not join"
+            )
+    start_tray, end_tray = (
+        (tray_index, tray_index + 1) if direction == "down" else (tray_index + 1, tray_index)
+    )
+    playbacks = tuple(
+        PlayTrajectory(robot, column, e.trajectory, tray_index, playback, turned=turned)
+        for e in entries
+    )
+    return ChainPlan(direction, tray_index, entries, playbacks, start_tray, end_tray)
+
+
+def play_entry(
+    runner: Runner,
+    backend: MujocoBackend,
+    robot: RobotModel,
+    column: ColumnGeometry,
+    entry: VerifiedEntry,
+    playback: PlayTrajectory,
+    criteria: VerifyCriteria | None = None,
+) -> StageOutcome:
+    """Play one cleared entry from the runner's state, measured (PlaybackMeter) and judged
+    as ``verify`` judges it."""
+    criteria = criteria or VerifyCriteria()
+    assert runner.state is not None
+    begin = runner.state.time
+    meter = PlaybackMeter(robot, column, playback, backend, begin)
+    outer = runner.on_tick
+
+    def on_tick(state: RobotState, command: MotorCommand) -> None:
+        meter.on_tick(state)
+        if outer is not None:
+            outer(state, command)
+
+    runner.on_tick = on_tick
+    try:
+        result = runner.run(playback)
+    finally:
+        runner.on_tick = outer
+    state = result.state
+    measured, failed = judge(meter.outcome(state, result), criteria, entry.trajectory.metadata.kind)
+    return StageOutcome(entry.trajectory.name, not failed, measured, failed, begin, state.time)
+
+
+def play_motions(
+    runner: Runner,
+    backend: MujocoBackend,
+    robot: RobotModel,
+    column: ColumnGeometry,
+    plan: ChainPlan,
+    criteria: VerifyCriteria | None = None,
+) -> list[StageOutcome]:
+    """Play the plan's three entries one after the other (:func:`play_entry`); stops at
+    the first that fails."""
+    outcomes: list[StageOutcome] = []
+    for entry, playback in zip(plan.entries, plan.playbacks, strict=True):
+        outcomes.append(play_entry(runner, backend, robot, column, entry, playback, criteria))
+        if not outcomes[-1].ok:
+            break
+    return outcomes
+
+
 def play_chain(
     robot: RobotModel,
     column: ColumnGeometry,
@@ -131,29 +254,13 @@ def play_chain(
         library.LibraryError: an entry is missing, corrupt or unverified (unless allowed).
     """
     config = config or ChainConfig()
-    check_chain(column, direction, tray_index)
-    names = (f"pre_{direction}", direction, f"post_{direction}")
-    entries = [
-        verified_entry(robot, column, n, tray_index, directory, allow_unverified, config.playback)
-        for n in names
-    ]
-    turned = entries[1].turned
-    for entry in entries:
-        if entry.turned != turned:
-            raise library.LibraryError(
-                f"{entry.trajectory.name} plays turned={entry.turned} at tray {tray_index}, "
-                f"{direction} turned={turned}: the chain would not join"
-            )
-    start_tray, end_tray = (
-        (tray_index, tray_index + 1) if direction == "down" else (tray_index + 1, tray_index)
+    plan = plan_chain(
+        robot, column, direction, tray_index, directory, allow_unverified, config.playback
     )
-    playbacks = [
-        PlayTrajectory(robot, column, e.trajectory, tray_index, config.playback, turned=turned)
-        for e in entries
-    ]
-    first = playbacks[0].trajectory.q[0]
-    last = playbacks[-1].trajectory.q[-1]
-    start_xy = _approach_start(robot, column, start_tray, first, config)
+    first, last = plan.first, plan.last
+    start_xy = approach_point(
+        robot, column, plan.start_tray, first, config.approach, config.lateral
+    )
     # sideways, to the side of the tray's centre: ahead is the column's wall (the arm
     # reaches 0.5 m), behind the stance the feet would meet the manway's buffer
     side = _heading(last)
@@ -164,26 +271,22 @@ def play_chain(
 
     outcomes: list[StageOutcome] = []
     log = McapLogger(log_path) if log_path is not None else None
-    meter: list[PlaybackMeter | None] = [None]
-
-    def on_tick(state: RobotState, _command: MotorCommand) -> None:
-        if meter[0] is not None:
-            meter[0].on_tick(state)
-
     try:
         with MujocoBackend(column, robot) as backend:
-            runner = Runner(backend, robot, log=log, on_tick=on_tick)
+            runner = Runner(backend, robot, log=log)
             q0 = robot.standing_configuration(
                 x=float(start_xy[0]),
                 y=float(start_xy[1]),
                 yaw=yaw_from_xyzw(first[3:7]),
-                ground_height=column.trays[start_tray].height,
+                ground_height=column.trays[plan.start_tray].height,
             )
             state = runner.adopt(backend.set_state(q0, np.zeros(robot.nv)))
             runner.event(state.time, "chain start", direction=direction, tray=tray_index)
 
-            walk_in, state = _walk(runner, robot, column, start_tray, first[:2], "walk in", config)
-            refusal = playbacks[0].start_refusal(state.q) if walk_in.ok else ""
+            walk_in, state = _walk(
+                runner, robot, column, plan.start_tray, first[:2], "walk in", config
+            )
+            refusal = plan.playbacks[0].start_refusal(state.q) if walk_in.ok else ""
             if refusal:
                 walk_in = StageOutcome(
                     walk_in.name,
@@ -196,39 +299,30 @@ def play_chain(
             outcomes.append(walk_in)
             if not walk_in.ok:
                 return outcomes
-            for entry, playback in zip(entries, playbacks, strict=True):
-                begin = state.time
-                current = meter[0] = PlaybackMeter(robot, column, playback, backend, begin)
-                result = runner.run(playback)
-                state = result.state
-                outcome = current.outcome(state, result)
-                meter[0] = None
-                measured, failed = judge(outcome, config.criteria, entry.trajectory.metadata.kind)
-                outcomes.append(
-                    StageOutcome(
-                        entry.trajectory.name,
-                        not failed,
-                        measured,
-                        failed,
-                        begin,
-                        state.time,
-                    )
-                )
-                if failed:
-                    return outcomes
-            outcomes.append(_walk(runner, robot, column, end_tray, goal_out, "walk out", config)[0])
+            motions = play_motions(runner, backend, robot, column, plan, config.criteria)
+            outcomes.extend(motions)
+            if len(motions) < 3 or not motions[-1].ok:
+                return outcomes
+            outcomes.append(
+                _walk(runner, robot, column, plan.end_tray, goal_out, "walk out", config)[0]
+            )
     finally:
         if log is not None:
             log.close()
     return outcomes
 
 
-def _approach_start(
-    robot: RobotModel, column: ColumnGeometry, tray: int, first: np.ndarray, config: ChainConfig
+def approach_point(
+    robot: RobotModel,
+    column: ColumnGeometry,
+    tray: int,
+    first: np.ndarray,
+    distance: float,
+    lateral: float = 0.0,
 ) -> np.ndarray:
-    """[m] (2,) where the walk-in starts: ``approach`` behind the first knot, beside it or
-    ahead of it (``lateral`` across), the first well inside both barriers (h1, h2 >= 0.3)
-    or else the one deepest inside them.
+    """[m] (2,) a point ``distance`` behind the first knot ``first`` (nq,), or beside it or
+    ahead of it (``lateral`` across), on tray ``tray``: the first well inside both barriers
+    (h1, h2 >= 0.3) or else the one deepest inside them.
 
     Raises:
         ValueError: no candidate has h1, h2 >= 0.05.
@@ -239,7 +333,7 @@ def _approach_start(
     best, best_h = None, -np.inf
     for direction in (-heading, left, -left, heading):
         across = np.array([-direction[1], direction[0]])
-        point = first[:2] + config.approach * direction + config.lateral * across
+        point = first[:2] + distance * direction + lateral * across
         h1 = barriers.manway.value(point) if barriers.manway is not None else np.inf
         h2 = barriers.rim.value(point) if barriers.rim is not None else np.inf
         if min(h1, h2) >= APPROACH_BARRIER:
@@ -249,7 +343,7 @@ def _approach_start(
     if best is not None and best_h >= APPROACH_BARRIER_LEAST:
         return best
     raise ValueError(
-        f"tray {tray}: no start {config.approach:.2f} m from the pre-motion's first knot "
+        f"tray {tray}: no point {distance:.2f} m from the pre-motion's first knot "
         f"({first[0]:.3f}, {first[1]:.3f}) m lies inside the safe set"
     )
 

@@ -19,3 +19,7 @@ class EstimatorError(PlayerError):
 
 class BehaviourError(PlayerError):
     """A behaviour cannot go on (bad start state, bad input); the message says why."""
+
+
+class FallError(PlayerError):
+    """The measured state says the robot has fallen (tilt or height); the joints are damped."""

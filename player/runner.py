@@ -10,7 +10,8 @@ callback, and handles faults by class:
   :class:`~player.exceptions.BehaviourError`, or a behaviour ending ``FAILED``): hold the
   last measured configuration under joint impedance for ``hold_time``;
 - a sensor, link or estimator fault (:class:`~player.exceptions.SensorError`,
-  :class:`~player.exceptions.BackendError`, :class:`~player.exceptions.EstimatorError`)
+  :class:`~player.exceptions.BackendError`, :class:`~player.exceptions.EstimatorError`),
+  a detected fall (:class:`~player.exceptions.FallError`, e.g. raised by ``on_tick``)
   or any unexpected error: damp the joints for ``damp_time`` (the state cannot be
   trusted, so no model-based command).
 
@@ -33,7 +34,13 @@ from player.backends.state_source import StateSource, TrueStateSource
 from player.behaviours.base import Behaviour, Event, LogSink, Status
 from player.behaviours.hold import Hold
 from player.control.exceptions import ControlError
-from player.exceptions import BackendError, BehaviourError, EstimatorError, SensorError
+from player.exceptions import (
+    BackendError,
+    BehaviourError,
+    EstimatorError,
+    FallError,
+    SensorError,
+)
 from player.logging import topics
 from player.messages import Measurement, MotorCommand, RobotState
 
@@ -85,7 +92,7 @@ class RunResult:
 
 
 _CONTROL_FAULTS = (ControlError, BehaviourError)
-_SENSOR_FAULTS = (SensorError, BackendError, EstimatorError)
+_SENSOR_FAULTS = (SensorError, BackendError, EstimatorError, FallError)
 
 
 class Runner:
@@ -206,7 +213,7 @@ class Runner:
             self._hold(state)
         elif fault is Fault.SENSOR:
             self._report(Event(state.time, "fault", {"text_detail": reason, "action": "damp"}))
-            self._damp()
+            self.damp()
         status = Status.FAILED if fault is not Fault.NONE else behaviour.status
         return RunResult(
             status=status,
@@ -235,10 +242,11 @@ class Runner:
             self._report(
                 Event(state.time, "fault", {"text_detail": f"hold: {error}", "action": "damp"})
             )
-            self._damp()
+            self.damp()
 
-    def _damp(self) -> None:
-        """Damp the joints for ``damp_time``, whatever the sensors say meanwhile."""
+    def damp(self) -> None:
+        """Damp the joints for ``damp_time``, whatever the sensors say meanwhile (after a
+        fault, or on an operator's command)."""
         for _ in range(int(round(self.config.damp_time / self.backend.dt))):
             try:
                 self.measurement = self.backend.damp()

@@ -18,7 +18,8 @@ PLAYER_MODULES = [
     "player.behaviours",
     "player.runner",
     "player.trials",
-    "player.mission_plot",
+    "player.mission.report",
+    "player.mission.run",
 ]
 
 

@@ -143,6 +143,15 @@ class MujocoBackend(SimulationBackend):
     def damp(self) -> Measurement:
         return self.step(self._damping)
 
+    def push(self, force_in_world: np.ndarray) -> None:
+        """Apply ``force_in_world`` [N] (3,) at the trunk's centre of mass from now on (zeros
+        to stop): a disturbance for testing what the player does when shoved. Simulation
+        only."""
+        force = np.asarray(force_in_world, dtype=float)
+        if force.shape != (3,) or not np.all(np.isfinite(force)):
+            raise BackendError(f"push: expected a finite force (3,) [N], got {force!r}")
+        self.data.xfrc_applied[self._root_body, :3] = force
+
     def close(self) -> None:
         """Release the depth camera's OpenGL context."""
         if self.depth_camera is not None:

@@ -55,10 +55,7 @@ class LocomotionStack:
         h1, h2 >= 0 hold where the robot really is.
         """
         walker_config = walker_config or WalkerConfig()
-        filter_config = replace(
-            filter_config or SafetyFilterConfig(), base_deviation=walker_config.base_deviation
-        )
-        safety = SafetyFilter.from_column(column, tray_index, dt, filter_config)
+        safety = tray_filter(column, tray_index, dt, filter_config, walker_config)
         walker = QuasiStaticWalker(robot, column, tray_index, safety, walker_config)
         controller = WholeBodyController(robot, friction=column.friction, dt=dt)
         return cls(walker, controller, dt)
@@ -79,3 +76,19 @@ class LocomotionStack:
         if not self.started:
             self.start(state)
         return self.controller.compute(state, self.walker.update(state, goal_in_world))
+
+
+def tray_filter(
+    column: ColumnGeometry,
+    tray_index: int,
+    dt: float,
+    filter_config: SafetyFilterConfig | None = None,
+    walker_config: WalkerConfig | None = None,
+) -> SafetyFilter:
+    """The walker's safety filter on tray ``tray_index``: the barriers tightened by the
+    walker's bound on how far the measured base strays from the filter's point."""
+    walker_config = walker_config or WalkerConfig()
+    filter_config = replace(
+        filter_config or SafetyFilterConfig(), base_deviation=walker_config.base_deviation
+    )
+    return SafetyFilter.from_column(column, tray_index, dt, filter_config)

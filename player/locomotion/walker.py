@@ -14,8 +14,12 @@ leg's turn has
    heuristic from :math:`\nu`, moved out of the manway box and inside the rim, reachable).
 
 The base reference handed to the whole-body controller is
-:math:`p_{base} = (\varphi + s,\ z_{tray} + z_{nominal})` at constant yaw. Once the goal is
-reached and the feet are under the body, the walker stops stepping and centres the body.
+:math:`p_{base} = (\varphi + s,\ z_{tray} + z_{nominal})`. The heading turns toward a yaw
+goal (:meth:`QuasiStaticWalker.turn_to`) by at most ``max_turn_per_step`` per leg turn: the
+body yaws during the shift, with four feet down, and the lifted foot lands at its nominal
+place for the new heading, so turning in place is the same gait with the footholds rotated.
+Once the goal and the heading are reached and the feet are under the body, the walker stops
+stepping and centres the body.
 """
 
 from __future__ import annotations
@@ -34,6 +38,8 @@ from player.gait import FootstepPlan, FootstepPlanner, FootstepPlannerConfig
 from player.messages import RobotState
 from player.safety import SafetyFilter, SafetyFilterResult
 
+TAU = 2.0 * math.pi
+
 
 @dataclass(frozen=True, slots=True)
 class WalkerConfig:
@@ -48,6 +54,8 @@ class WalkerConfig:
     tracking_allowance: float = 0.015  # [m] bound on |measured base - its reference|
     max_speed: float = 0.028  # [m/s] |nu| the gait's steps can follow (scaled down beyond)
     max_shift_speed: float = 0.08  # [m/s] mean body speed of a shift; longer shifts last longer
+    max_turn_per_step: float = 0.08  # [rad] heading change per leg turn (a foot lags 4 of them)
+    heading_tolerance: float = 0.01  # [rad] heading this close to its goal: turned
     planner: FootstepPlannerConfig = FootstepPlannerConfig()
 
     @property
@@ -84,6 +92,8 @@ class QuasiStaticWalker:
         stance: (4,) which feet are down.
         last_filter: the safety filter's result of the last tick.
         last_plan: the footstep plan of the current leg turn (None while standing).
+        yaw: [rad] the body's walking heading now (blended toward ``yaw_goal`` in shifts).
+        yaw_goal: [rad] the heading to turn to (:meth:`turn_to`); the start's by default.
     """
 
     def __init__(
@@ -110,6 +120,8 @@ class QuasiStaticWalker:
         self.look_yaw_rate = 0.0  # [rad/s] its rate
         self.sway = np.zeros(2)
         self.yaw = 0.0
+        self.yaw_goal = 0.0
+        self._yaw_start = self._yaw_target = 0.0
         self.footholds = np.zeros((4, 3))
         self.stance = np.ones(4, dtype=bool)
         self.last_filter: SafetyFilterResult | None = None
@@ -118,7 +130,8 @@ class QuasiStaticWalker:
         self._swinging = False
         self._sway_start = np.zeros(2)
         self._sway_target = np.zeros(2)
-        self._com_offset = np.zeros(2)  # [m] CoM minus base origin, world x-y
+        self._com_offset = np.zeros(2)  # [m] CoM minus base origin, world x-y, this leg turn
+        self._com_in_base = np.zeros(2)  # [m] the same in the base's heading frame
         self._base3 = np.zeros(3)
         self._waiting = False
         self._shift_now = self.shift_duration  # [s] duration of the current shift
@@ -133,10 +146,15 @@ class QuasiStaticWalker:
         for k, frame in enumerate(self._foot_ids):
             self.footholds[k] = data.oMf[frame].translation
         com = pin.centerOfMass(model, data, state.q)
-        self._com_offset[:] = com[:2] - state.q[:2]
+        yaw = yaw_from_xyzw(state.q[3:7])
+        c, s = math.cos(yaw), math.sin(yaw)
+        dx, dy = com[0] - state.q[0], com[1] - state.q[1]
+        self._com_in_base[:] = (c * dx + s * dy, -s * dx + c * dy)  # turns with the heading
+        self._com_offset[:] = (dx, dy)
         self.phi[:] = state.q[:2]
         self.sway[:] = 0.0
-        self.yaw = yaw_from_xyzw(state.q[3:7])
+        self.yaw = self.yaw_goal = yaw_from_xyzw(state.q[3:7])
+        self._yaw_start = self._yaw_target = self.yaw
         self.last_filter = None
         self.velocity[:] = 0.0
         self._begin_shift(state.time)
@@ -147,8 +165,9 @@ class QuasiStaticWalker:
         return self._data.oMf[self._foot_ids[leg]].translation.copy()
 
     def nominal_footholds(self) -> np.ndarray:
-        """[m] (4, 2) where the feet stand, under the thighs, for the base at phi."""
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        """[m] (4, 2) where the feet stand, under the thighs, for the base at phi and the
+        heading the current leg turn ends at."""
+        c, s = math.cos(self._yaw_target), math.sin(self._yaw_target)
         nominal = np.array(
             [self.planner.reach.geometry.nominal_foot_in_base(i)[:2] for i in range(4)]
         )
@@ -159,6 +178,11 @@ class QuasiStaticWalker:
         self._phase_start = time
         self.stance[:] = True
         self._sway_start[:] = self.sway
+        self.yaw = self._yaw_start = self._yaw_target
+        turn = math.remainder(self.yaw_goal - self.yaw, TAU)
+        if abs(turn) > self.config.heading_tolerance:
+            limit = self.config.max_turn_per_step
+            self._yaw_target = self.yaw + min(max(turn, -limit), limit)
         nu = self._last_velocity()
         if self._settled(nu):
             self._waiting = False
@@ -169,7 +193,10 @@ class QuasiStaticWalker:
             return
         self._base3[:2] = self.phi
         self._base3[2] = self.plate_height + self.config.base_height
-        plan = self.planner.next_footstep(self.footholds, self._base3, self.yaw, nu)
+        c, s = math.cos(self._yaw_target), math.sin(self._yaw_target)
+        bx, by = self._com_in_base
+        self._com_offset[:] = (c * bx - s * by, s * bx + c * by)
+        plan = self.planner.next_footstep(self.footholds, self._base3, self._yaw_target, nu)
         self.last_plan = plan
         phi_at_swing = self.phi + nu * self.shift_duration
         self._sway_target[:] = plan.body_shift_target_in_world - self._com_offset - phi_at_swing
@@ -184,8 +211,11 @@ class QuasiStaticWalker:
         self._shift_now = max(self.shift_duration, travel / self.config.max_shift_speed)
 
     def _settled(self, nu: np.ndarray) -> bool:
-        """Goal reached (filtered speed ~0) and every foot near its nominal foothold."""
+        """Goal reached (filtered speed ~0), heading turned, and every foot near its
+        nominal foothold."""
         if math.hypot(nu[0], nu[1]) > self.config.arrival_speed:
+            return False
+        if self.turning:
             return False
         error = np.linalg.norm(self.nominal_footholds() - self.footholds[:, :2], axis=1)
         return bool(np.all(error < self.config.settled_foot_error))
@@ -195,10 +225,26 @@ class QuasiStaticWalker:
         [rad/s] (the search sweep); ignored while stepping."""
         self.look_yaw, self.look_yaw_rate = yaw, yaw_rate
 
+    def turn_to(self, yaw: float) -> None:
+        """Turn the walking heading to ``yaw`` [rad, world] (the shorter way round), by
+        stepping; takes effect at the next leg turn."""
+        if not math.isfinite(yaw):
+            raise ValueError(f"turn_to: heading must be finite, got {yaw}")
+        self.yaw_goal = float(yaw)
+
+    @property
+    def turning(self) -> bool:
+        """Whether the heading (or the current leg turn's target) is still off its goal."""
+        tolerance = self.config.heading_tolerance
+        return (
+            abs(math.remainder(self.yaw_goal - self._yaw_target, TAU)) > tolerance
+            or abs(math.remainder(self._yaw_target - self.yaw, TAU)) > 1e-9
+        )
+
     def arrived(self, goal_in_world: np.ndarray) -> bool:
-        """Whether the walk to ``goal_in_world`` [m] (2,) is over: standing, with phi within
-        ``config.arrival_tolerance`` of the goal."""
-        if not self.standing:
+        """Whether the walk to ``goal_in_world`` [m] (2,) is over: standing, turned to
+        ``yaw_goal``, with phi within ``config.arrival_tolerance`` of the goal."""
+        if not self.standing or self.turning:
             return False
         dx, dy = self.phi[0] - goal_in_world[0], self.phi[1] - goal_in_world[1]
         return math.hypot(dx, dy) < self.config.arrival_tolerance
@@ -252,7 +298,8 @@ class QuasiStaticWalker:
         sway = self.sway
         if self._swinging:
             sway[:] = self._sway_target
-            rate_x = rate_y = 0.0  # [m/s]
+            rate_x = rate_y = yaw_rate = 0.0  # [m/s], [rad/s]
+            self.yaw = self._yaw_target
         else:  # on floats: this runs every tick
             blend, rate = smoothstep(elapsed / self._shift_now)
             (start_x, start_y), (target_x, target_y) = (
@@ -263,6 +310,9 @@ class QuasiStaticWalker:
             sway[0], sway[1] = start_x + blend * delta_x, start_y + blend * delta_y
             rate = rate / self._shift_now
             rate_x, rate_y = rate * delta_x, rate * delta_y
+            turn = self._yaw_target - self._yaw_start
+            self.yaw = self._yaw_start + blend * turn
+            yaw_rate = rate * turn
 
         feet = self.footholds.copy()
         feet_velocity = np.zeros((4, 3))
@@ -287,5 +337,5 @@ class QuasiStaticWalker:
             velocity_feet_in_world=feet_velocity,
             acceleration_feet_in_world=feet_acceleration,
             velocity_base_in_world=np.array([nu_x + rate_x, nu_y + rate_y, 0.0]),
-            angular_velocity_base_in_world=np.array([0.0, 0.0, look_rate]),
+            angular_velocity_base_in_world=np.array([0.0, 0.0, look_rate + yaw_rate]),
         )

@@ -23,6 +23,7 @@ from player.perception import (
     CameraIntrinsics,
     ManwayAccumulator,
     ManwayDetector,
+    ManwayDetectorConfig,
     ManwayResult,
 )
 
@@ -45,6 +46,7 @@ class ManwaySearch:
         tray_index: the tray the robot stands on.
         intrinsics: the depth camera's intrinsics.
         config: timing.
+        seed: seed of the detector's random draws (RANSAC hypotheses).
     """
 
     def __init__(
@@ -54,10 +56,13 @@ class ManwaySearch:
         tray_index: int,
         intrinsics: CameraIntrinsics,
         config: ManwaySearchConfig = ManwaySearchConfig(),
+        seed: int = 0,
     ) -> None:
         self.robot = robot
         self.config = config
-        self.detector = ManwayDetector.from_column(intrinsics, column, tray_index)
+        self.detector = ManwayDetector.from_column(
+            intrinsics, column, tray_index, ManwayDetectorConfig(seed=seed)
+        )
         self.accumulator = ManwayAccumulator.from_column(column, tray_index)
         self.images = 0
         self._next_time = -math.inf

@@ -10,7 +10,7 @@ from player.safety.exceptions import SafetyFilterError
 from player.safety.manway_barrier import ManwayBarrier
 from player.safety.planar_qp import solve_planar_cbf_qp
 from player.safety.rim_barrier import RimBarrier
-from player.safety.safety_filter import SafetyFilter, SafetyFilterResult
+from player.safety.safety_filter import SafetyFilter, SafetyFilterResult, barriers_of_tray
 
 __all__ = [
     "ManwayBarrier",
@@ -19,5 +19,6 @@ __all__ = [
     "SafetyFilterConfig",
     "SafetyFilterError",
     "SafetyFilterResult",
+    "barriers_of_tray",
     "solve_planar_cbf_qp",
 ]

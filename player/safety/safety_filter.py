@@ -175,17 +175,7 @@ class SafetyFilter:
             config: the parameters (defaults if None).
         """
         config = config if config is not None else SafetyFilterConfig()
-        manway = ManwayBarrier.from_vertices(
-            column.manway_vertices_in_world(tray_index),
-            config.manway_margin_long,
-            config.manway_margin_short,
-            config.base_deviation,
-        )
-        rim = RimBarrier.from_tray(
-            column.tray_center_in_world(tray_index)[:2],
-            column.tray_radius,
-            config.base_rim_margin + config.base_deviation,
-        )
+        manway, rim = barriers_of_tray(column, tray_index, config, config.base_deviation)
         return cls(dt, config, manway, rim)
 
     @property
@@ -302,3 +292,28 @@ class SafetyFilter:
         return _new_tuple(
             SafetyFilterResult, (nx, ny, h1, h2, active_1, active_2, relaxed_1, relaxed_2)
         )
+
+
+def barriers_of_tray(
+    column: ColumnGeometry,
+    tray_index: int,
+    config: SafetyFilterConfig | None = None,
+    base_deviation: float = 0.0,
+) -> tuple[ManwayBarrier, RimBarrier]:
+    """h1 and h2 of tray ``tray_index`` on the column's true geometry, with ``config``'s
+    margins, each tightened by ``base_deviation`` [m]. With 0 these are the paper's
+    barriers, the ones a safety claim is judged by at the measured base; the filter uses
+    them tightened by its bound on how far the base strays from its point."""
+    config = config if config is not None else SafetyFilterConfig()
+    manway = ManwayBarrier.from_vertices(
+        column.manway_vertices_in_world(tray_index),
+        config.manway_margin_long,
+        config.manway_margin_short,
+        base_deviation,
+    )
+    rim = RimBarrier.from_tray(
+        column.tray_center_in_world(tray_index)[:2],
+        column.tray_radius,
+        config.base_rim_margin + base_deviation,
+    )
+    return manway, rim

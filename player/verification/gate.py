@@ -33,6 +33,8 @@ class VerifiedEntry:
         turned: its heading there.
         verified: a passing verdict exists (False only when unverified entries are allowed).
         reason: why it is unverified, if it is.
+        file_hash: SHA-256 of the entry's file (the verdict is bound to it).
+        controller_hash: hash of the playback configuration the verdict is bound to.
     """
 
     trajectory: library.Trajectory
@@ -40,6 +42,8 @@ class VerifiedEntry:
     turned: bool
     verified: bool
     reason: str = ""
+    file_hash: str = ""
+    controller_hash: str = ""
 
 
 def verified_entry(
@@ -64,10 +68,11 @@ def verified_entry(
     wanted = expected_verdict(
         robot, column, trajectory, resolve(name, directory), tray_index, turned, config
     )
+    hashes = {"file_hash": wanted.file_hash, "controller_hash": wanted.controller_hash}
     try:
         verdicts.require(wanted, directory)
     except verdicts.UnverifiedError as error:
         if not allow_unverified:
             raise
-        return VerifiedEntry(trajectory, tray_index, turned, False, str(error))
-    return VerifiedEntry(trajectory, tray_index, turned, True)
+        return VerifiedEntry(trajectory, tray_index, turned, False, str(error), **hashes)
+    return VerifiedEntry(trajectory, tray_index, turned, True, **hashes)

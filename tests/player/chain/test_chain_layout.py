@@ -9,7 +9,7 @@ import library
 from models import RobotModel
 from models.column import default_column
 from models.rotations import yaw_from_xyzw
-from player.chain import ChainConfig, _approach_start, _heading, play_chain
+from player.chain import ChainConfig, _heading, approach_point, play_chain
 from player.locomotion import LocomotionStack
 
 
@@ -30,7 +30,9 @@ def _first_knot(robot, column, name, tray, turned):
 def test_the_walk_in_starts_30_cm_away_inside_the_safe_set(robot, name, manway, start_tray):
     column = default_column()
     first = _first_knot(robot, column, name, manway, manway == 1)  # tray 1 plays turned
-    start = _approach_start(robot, column, start_tray, first, ChainConfig())
+    start = approach_point(
+        robot, column, start_tray, first, ChainConfig().approach, ChainConfig().lateral
+    )
     assert np.linalg.norm(first[:2] - start) == pytest.approx(np.hypot(0.30, 0.05))
     barriers = LocomotionStack.create(column, robot, start_tray, 1e-3).walker.filter
     assert barriers.manway.value(start) >= 0.05 and barriers.rim.value(start) >= 0.05
@@ -41,7 +43,7 @@ def test_the_walk_to_pre_up_starts_beside_it_where_behind_is_the_lower_manway(ro
     starts beside it instead, inside the safe set."""
     column = default_column()
     first = _first_knot(robot, column, "pre_up", 0, False)
-    start = _approach_start(robot, column, 1, first, ChainConfig())
+    start = approach_point(robot, column, 1, first, ChainConfig().approach, ChainConfig().lateral)
     heading = _heading(first)
     assert abs((first[:2] - start) @ heading) == pytest.approx(0.05)
     assert np.linalg.norm(first[:2] - start) == pytest.approx(np.hypot(0.30, 0.05))

@@ -1,0 +1,170 @@
+"""``play_mission``: one mission in MuJoCo, from a validated mission file to its run folder.
+
+It places the robot at the mission's start pose, clears every library entry the mission
+will play (before the robot moves), runs :class:`~player.mission.driver.MissionDriver`,
+and writes ``mission.mcap``, ``summary.json``, ``report.png`` and ``report.html`` into the
+run folder. A disturbance (``push``) can be injected to test the halt path.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from models.column import ColumnGeometry
+from models.robot_model import RobotModel
+from models.rotations import yaw_from_xyzw
+from player.backends import MujocoBackend, MujocoBackendConfig
+from player.logging import McapLogger
+from player.messages import MotorCommand, RobotState
+from player.mission.driver import MissionDriver, MissionResult
+from player.mission.mission_file import Mission
+from player.mission.recorder import MissionRecorder
+from player.mission.summary import summary, write_summary
+from player.runner import Runner
+
+VIEW_PERIOD = 0.04  # [s] robot time between two Meshcat frames (25 Hz)
+
+
+@dataclass(frozen=True, slots=True)
+class Push:
+    """A shove of the trunk during one library entry (testing the halt path).
+
+    Attributes:
+        entry: the entry's name (``down``); the push comes the first time it plays.
+        time: [s] into that entry.
+        force: [N] horizontal, along the robot's heading at the time.
+        duration: [s] how long it lasts.
+    """
+
+    entry: str
+    time: float
+    force: float
+    duration: float = 0.2
+
+    @classmethod
+    def parse(cls, text: str) -> Push:
+        """``NAME:TIME:NEWTONS`` (e.g. ``down:3:400``).
+
+        Raises:
+            ValueError: the text is not of that form.
+        """
+        parts = text.split(":")
+        try:
+            if len(parts) != 3:
+                raise ValueError
+            return cls(parts[0], float(parts[1]), float(parts[2]))
+        except ValueError:
+            raise ValueError(
+                f"--push {text!r}: expected NAME:TIME:NEWTONS, e.g. down:3:400"
+            ) from None
+
+
+@dataclass(frozen=True, slots=True)
+class MissionOutcome:
+    """What :func:`play_mission` produced."""
+
+    result: MissionResult
+    summary: dict
+    out: Path
+
+
+def play_mission(
+    mission: Mission,
+    column: ColumnGeometry,
+    out: Path,
+    directory: str | Path,
+    seed: int = 0,
+    allow_unverified: bool = False,
+    view: bool = False,
+    push: Push | None = None,
+    on_progress: Callable[[str], None] | None = None,
+) -> MissionOutcome:
+    """Play ``mission`` in ``column`` (MuJoCo) and write the run folder ``out``.
+
+    Raises:
+        library.LibraryError, HeadingError, ValueError: an entry is missing, corrupt,
+            unverified (unless allowed) or does not fit; raised before the robot moves.
+    """
+    out.mkdir(parents=True, exist_ok=True)
+    robot = RobotModel()
+    first = mission.inspections[0].tray
+    x, y, yaw = mission.start_pose or column.robot_start
+    config = MujocoBackendConfig(camera_seed=seed)
+    say = on_progress or (lambda _line: None)
+    with MujocoBackend(column, robot, config) as backend, McapLogger(out / "mission.mcap") as log:
+        runner = Runner(backend, robot, log=log)
+        q0 = robot.standing_configuration(
+            x=x, y=y, yaw=yaw, ground_height=column.trays[first].height
+        )
+        runner.adopt(backend.set_state(q0, np.zeros(robot.nv)))
+        driver = MissionDriver(
+            mission,
+            column,
+            robot,
+            backend,
+            runner,
+            directory,
+            allow_unverified=allow_unverified,
+            on_progress=say,
+            seed=seed,
+        )
+        for entry in driver.result.entries:
+            if not entry["verified"]:
+                say(f"   UNVERIFIED (allowed by --allow-unverified): {entry['name']} at tray "
+                    f"{entry['tray']}")  # fmt: skip
+                runner.event(0.0, "unverified entry", **entry)
+        driver.add_tick_hook(MissionRecorder(log, robot, column, driver).on_tick)
+        if view:
+            driver.add_tick_hook(_viewer_hook(column, robot))
+        if push is not None:
+            driver.add_tick_hook(_push_hook(driver, backend, push))
+        result = driver.run()
+    data = summary(result, seed, mission.source, column.source)
+    write_summary(data, out / "summary.json")
+    try:
+        from player.mission.report import write_report
+
+        write_report(out, column)
+    except Exception as error:  # noqa: BLE001 - a report must never lose the run
+        say(f"   report not written: {type(error).__name__}: {error}")
+    return MissionOutcome(result, data, out)
+
+
+def _viewer_hook(
+    column: ColumnGeometry, robot: RobotModel
+) -> Callable[[RobotState, MotorCommand], None]:
+    from models.meshcat_view import ColumnViewer
+
+    viewer = ColumnViewer(column, robot)
+    viewer.frame_robot(robot.standing_configuration())
+    print(f"   Meshcat: {viewer.url}", flush=True)
+    next_frame = [0.0]
+
+    def hook(state: RobotState, _command: MotorCommand) -> None:
+        if state.time >= next_frame[0]:
+            next_frame[0] = state.time + VIEW_PERIOD
+            viewer.display(state.q)
+
+    return hook
+
+
+def _push_hook(
+    driver: MissionDriver, backend: MujocoBackend, push: Push
+) -> Callable[[RobotState, MotorCommand], None]:
+    window: list[float] = []  # [start, end] once the entry has begun
+
+    def hook(state: RobotState, _command: MotorCommand) -> None:
+        playback = driver.playback
+        if not window and playback is not None and playback.name == push.entry:
+            window.extend((state.time + push.time, state.time + push.time + push.duration))
+        if window and window[0] <= state.time < window[1]:
+            yaw = yaw_from_xyzw(state.q[3:7])
+            backend.push(push.force * np.array([np.cos(yaw), np.sin(yaw), 0.0]))
+        elif window and state.time >= window[1]:
+            backend.push(np.zeros(3))
+
+    return hook

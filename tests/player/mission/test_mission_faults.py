@@ -1,0 +1,140 @@
+"""The mission's failure paths, in physics: a shove during *down* ends in Halt (exit 1,
+the joints damped after the detected fall, a readable log); a mission killed with SIGKILL
+leaves a log readable up to its last second; the same seed gives the same summary; bad
+input is one line and exit 2 before the robot moves."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from player.logging import read_log, topics
+from player.mission.states import MissionState
+from player.mission.summary import TIMING_FIELDS
+from tests.player.mission.mission_runs import (
+    ONE_TRAY_DOWN,
+    ROOT,
+    Run,
+    environment,
+    run_mission,
+    write_mission,
+)
+
+pytestmark = pytest.mark.slow
+
+SHORT = """
+direction = "down"
+start_pose = ["-22 in", "0 in", "0 deg"]
+safe_location = [0.70, 0.25]
+[[inspect]]
+tray = 0
+waypoints = []
+"""
+
+
+@pytest.fixture(scope="module")
+def pushed(tmp_path_factory: pytest.TempPathFactory) -> Run:
+    folder = tmp_path_factory.mktemp("pushed")
+    mission = write_mission(folder / "one_tray.toml", ONE_TRAY_DOWN)
+    return run_mission(folder / "run", "--mission", str(mission), "--push", "down:4:600")
+
+
+def test_a_shove_during_down_halts_the_mission(pushed: Run) -> None:
+    assert pushed.code == 1, pushed.out[-3000:] + pushed.err[-3000:]
+    summary = pushed.summary
+    assert not summary["success"]
+    assert summary["halted"]["state"] == MissionState.TRANSITION.value
+    assert "fall detected" in summary["halted"]["reason"]
+    assert summary["fell"] and summary["damped"]
+    assert "HALTED in transition" in pushed.out and "damping the joints" in pushed.out
+    assert summary["states"][-1]["state"] == MissionState.HALT.value
+
+
+def test_the_halted_log_is_readable_to_the_end(pushed: Run) -> None:
+    records = pushed.log()
+    changes = [e for e in records[topics.EVENT] if e["text"] == "state"]
+    assert changes[-1]["state"] == MissionState.HALT.value
+    # the damping after the halt was logged too: states after the halt event
+    assert records[topics.STATE][-1]["t"] > changes[-1]["t"]
+    assert (pushed.folder / "report.png").is_file()
+
+
+def test_the_same_seed_gives_the_same_summary(tmp_path: Path) -> None:
+    mission = write_mission(tmp_path / "short.toml", SHORT)
+    runs = [run_mission(tmp_path / f"run{k}", "--mission", str(mission), "--seed", "7")
+            for k in range(2)]  # fmt: skip
+    for run in runs:
+        assert run.code == 0, run.out[-2000:] + run.err[-2000:]
+    first, second = ({k: v for k, v in r.summary.items() if k not in TIMING_FIELDS} for r in runs)
+    assert first == second
+    assert first["seed"] == 7 and first["trays_inspected"] == [0]
+
+
+def test_a_mission_killed_with_sigkill_leaves_a_readable_log(tmp_path: Path) -> None:
+    mission = write_mission(tmp_path / "short.toml", SHORT)
+    folder = tmp_path / "killed"
+    child = subprocess.Popen(
+        [sys.executable, "-m", "player", "mission", "--out", str(folder), "--mission",
+         str(mission)],
+        stdout=subprocess.PIPE, text=True, cwd=ROOT, env=environment(),
+    )  # fmt: skip
+    try:
+        assert child.stdout is not None
+        for line in child.stdout:  # until the search has found the manway
+            if "searching -> " in line:
+                break
+        time.sleep(3.0)
+        child.send_signal(signal.SIGKILL)
+        child.wait(timeout=30)
+    finally:
+        child.kill()
+    records = read_log(folder / "mission.mcap")
+    changes = [e for e in records[topics.EVENT] if e["text"] == "state"]
+    assert [c["state"] for c in changes][:2] == [
+        MissionState.SEARCHING.value, MissionState.INSPECTION.value
+    ]  # fmt: skip
+    states = records[topics.STATE]
+    # 100 Hz states up to within a second (wall) of the kill, at least 2 s (sim) past the
+    # last line printed; the simulation runs at about real time
+    assert states[-1]["t"] > changes[-1]["t"] + 1.0
+    gaps = [b["t"] - a["t"] for a, b in zip(states, states[1:], strict=False)]
+    assert max(gaps) < 0.02
+
+
+@pytest.mark.parametrize(
+    ("body", "message"),
+    [
+        ('direction = "sideways"\n', "direction"),
+        (ONE_TRAY_DOWN.replace("tray = 1", "tray = 2"), "inspect[1].tray"),
+        (ONE_TRAY_DOWN.replace("[0.80, 0.3]", "[3.0, 0.0]"), "safe_location"),
+    ],
+)
+def test_a_bad_mission_file_is_one_line_and_exit_2(tmp_path: Path, body: str, message: str) -> None:
+    mission = write_mission(tmp_path / "bad.toml", body)
+    run = run_mission(tmp_path / "run", "--mission", str(mission), timeout=120)
+    assert run.code == 2
+    assert run.err.startswith(f"error: {mission}: {message}") and run.err.count("\n") == 1
+    assert not (tmp_path / "run" / "mission.mcap").exists()  # refused before the robot moved
+
+
+def test_an_entry_without_a_verdict_is_refused_before_the_robot_moves(tmp_path: Path) -> None:
+    library = tmp_path / "library"
+    library.mkdir()
+    for path in (ROOT / "library" / "data").iterdir():
+        if path.name != "verdicts.json":
+            (library / path.name).write_bytes(path.read_bytes())
+    verdicts = json.loads((ROOT / "library" / "data" / "verdicts.json").read_text())
+    kept = [v for v in verdicts if v["entry"] != "post_down"] if isinstance(verdicts, list) else []
+    (library / "verdicts.json").write_text(json.dumps(kept))
+    mission = write_mission(tmp_path / "m.toml", ONE_TRAY_DOWN)
+    run = run_mission(tmp_path / "run", "--mission", str(mission), "--library", str(library),
+                      timeout=300)  # fmt: skip
+    assert run.code == 2, run.out + run.err
+    assert "post_down" in run.err and "never verified" in run.err
+    assert "python -m player verify" in run.err
