@@ -238,6 +238,8 @@ class Runner:
                     break
                 self.measurement = self.backend.step(command)
                 state = self.state = self.source.update(self.measurement)
+                if self.log is not None:
+                    self.log.log_sample(topics.STATE, state.time, q=state.q, v=state.v)
         except Exception as error:
             self._report(
                 Event(state.time, "fault", {"text_detail": f"hold: {error}", "action": "damp"})
@@ -252,6 +254,11 @@ class Runner:
                 self.measurement = self.backend.damp()
             except _SENSOR_FAULTS:
                 continue  # the motors were damped; only the reading failed
+            if self.log is not None:  # what the robot did while damped is on the record
+                m = self.measurement
+                if m.true_state is not None:
+                    state = m.true_state
+                    self.log.log_sample(topics.STATE, state.time, q=state.q, v=state.v)
         try:
             if self.measurement is not None:
                 self.state = self.source.update(self.measurement)

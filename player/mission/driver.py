@@ -167,6 +167,7 @@ class MissionDriver:
         self._ticks = 0
         self._hooks: list[Callable[[RobotState, MotorCommand], None]] = []
         self._halting = False
+        self._fall = ""
         runner.on_tick = self._on_tick
 
     def add_tick_hook(self, hook: Callable[[RobotState, MotorCommand], None]) -> None:
@@ -212,10 +213,11 @@ class MissionDriver:
             tilt, drop = max(abs(roll), abs(pitch)), self._plate + p.fall_height - float(q[2])
         if tilt > p.fall_tilt or drop > (0.15 if playback is not None else 0.0):
             result.fell = True
-            raise FallError(
+            self._fall = (
                 f"fall detected at t = {state.time:.2f} s: tilt {tilt:.2f} rad"
                 f" (bound {p.fall_tilt:g}), base z {q[2]:.3f} m"
             )
+            raise FallError(self._fall)
 
     def _run(self, behaviour) -> RunResult:  # noqa: ANN001 - any Behaviour
         result = self.runner.run(behaviour)
@@ -235,6 +237,7 @@ class MissionDriver:
         self.stack = LocomotionStack.create(self.column, self.robot, tray, self.backend.dt)
         self._barriers = barriers_of_tray(self.column, tray)
         self._plate = self.column.trays[tray].height
+        self._filter(True)  # a new tray's walker starts with both barriers on
 
     def _filter(self, on: bool) -> None:
         """Switch both CBFs on or off (logged: the report shades the lifted spans)."""
@@ -476,8 +479,6 @@ class MissionDriver:
             )
         finally:
             self.playback = None
-        if self.result.fell:
-            raise HaltError(outcome.failures[0] if outcome.failures else "fall", damped=True)
         self.result.transitions.append(
             {
                 "name": outcome.name,
@@ -490,6 +491,8 @@ class MissionDriver:
                 "end": outcome.end_time,
             }
         )
+        if self.result.fell:
+            raise HaltError(f"{outcome.name}: {self._fall}", damped=True)
         if not outcome.ok:
             raise HaltError(f"{outcome.name} failed: " + "; ".join(outcome.failures))
         figures = ", ".join(

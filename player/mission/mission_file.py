@@ -283,13 +283,24 @@ def check_route(mission: Mission, column: ColumnGeometry) -> None:
         previous = None
         for field_name, local in points:
             xy = work_frame_to_world(column, inspection.tray, local)
-            try:
-                plan_path(xy if previous is None else previous, xy, barriers.manway, barriers.rim)
-            except PathError as error:
+            where = (
+                f"{mission.source}: {field_name}: {local.tolist()} (world {xy[0]:.3f}, "
+                f"{xy[1]:.3f} m, tray {inspection.tray})"
+            )
+            h1 = barriers.manway.value(xy) if barriers.manway is not None else math.inf
+            h2 = barriers.rim.value(xy) if barriers.rim is not None else math.inf
+            if min(h1, h2) < 0.0:
                 raise MissionConfigError(
-                    f"{mission.source}: {field_name}: {local.tolist()} (world {xy[0]:.3f}, "
-                    f"{xy[1]:.3f} m, tray {inspection.tray}): {error}"
-                ) from None
+                    f"{where} is outside the walker's safe set (h1 = {h1:.3f}, h2 = {h2:.4f}: "
+                    "inside the filter's manway ellipse or beyond its rim circle)"
+                )
+            if previous is not None:
+                try:
+                    plan_path(previous, xy, barriers.manway, barriers.rim)
+                except PathError as error:
+                    raise MissionConfigError(
+                        f"{where}: not reachable from the point before: {error}"
+                    ) from None
             previous = xy
 
 

@@ -64,7 +64,7 @@ def write_mission(path: Path, body: str, column: Path = DEFAULT_COLUMN_FILE) -> 
 ONE_TRAY_DOWN = """
 direction = "down"
 start_pose = ["-22 in", "0 in", "0 deg"]
-safe_location = [0.80, 0.3]
+safe_location = [0.75, 0.1]
 [[inspect]]
 tray = 0
 waypoints = []

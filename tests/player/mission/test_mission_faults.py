@@ -31,7 +31,7 @@ pytestmark = pytest.mark.slow
 SHORT = """
 direction = "down"
 start_pose = ["-22 in", "0 in", "0 deg"]
-safe_location = [0.70, 0.25]
+safe_location = [0.70, 0.2]
 [[inspect]]
 tray = 0
 waypoints = []
@@ -112,7 +112,7 @@ def test_a_mission_killed_with_sigkill_leaves_a_readable_log(tmp_path: Path) -> 
     [
         ('direction = "sideways"\n', "direction"),
         (ONE_TRAY_DOWN.replace("tray = 1", "tray = 2"), "inspect[1].tray"),
-        (ONE_TRAY_DOWN.replace("[0.80, 0.3]", "[3.0, 0.0]"), "safe_location"),
+        (ONE_TRAY_DOWN.replace("[0.75, 0.1]", "[3.0, 0.0]"), "safe_location"),
     ],
 )
 def test_a_bad_mission_file_is_one_line_and_exit_2(tmp_path: Path, body: str, message: str) -> None:
@@ -138,3 +138,9 @@ def test_an_entry_without_a_verdict_is_refused_before_the_robot_moves(tmp_path: 
     assert run.code == 2, run.out + run.err
     assert "post_down" in run.err and "never verified" in run.err
     assert "python -m player verify" in run.err
+
+
+def test_the_pushed_transition_is_reported_with_its_failed_criteria(pushed: Run) -> None:
+    down = pushed.summary["transitions"][-1]
+    assert down["name"] == "down" and not down["success"]
+    assert any(f.startswith("contact_on_plate") for f in down["failures"]), down

@@ -118,7 +118,9 @@ def test_a_waypoint_in_the_filters_ellipse_or_cut_off_is_refused_by_name() -> No
     check_route(load_mission(DEFAULT_MISSION_FILE), column)
     # on the plate, but inside the walker's grown ellipse round the hole
     near = mission_from_dict(_with(inspect=[{"tray": 0, "waypoints": [[0.30, 0.0]]}]), Path("m"))
-    with pytest.raises(MissionConfigError, match=r"inspect\[0\]\.waypoints\[0\].*outside the safe"):
+    with pytest.raises(
+        MissionConfigError, match=r"inspect\[0\]\.waypoints\[0\].*outside the walker.s safe set"
+    ):
         check_route(near, column)
     # past the filter's rim circle (still on the plate)
     edge = mission_from_dict(_with(inspect=[{"tray": 0, "waypoints": [[0.9, 0.5]]}]), Path("m"))
