@@ -34,11 +34,11 @@ def main(argv: list[str] | None = None) -> int:
     robot = RobotModel()
     viewer = ColumnViewer(column, robot)
     x, y, yaw = column.robot_start
-    viewer.display(
-        robot.standing_configuration(
-            column.center[0] + x, column.center[1] + y, yaw, column.trays[0].height
-        )
+    q = robot.standing_configuration(
+        column.center[0] + x, column.center[1] + y, yaw, column.trays[0].height
     )
+    viewer.display(q)
+    viewer.frame_robot(q)
     print(f"Meshcat: open {viewer.url} (column {column.source})", flush=True)
     try:
         if args.seconds is None:

@@ -12,11 +12,16 @@ import meshcat
 import meshcat.geometry as mg
 import meshcat.transformations as mt
 import numpy as np
+from meshcat.animation import Animation
 from pinocchio.visualize import MeshcatVisualizer
 
 from models.column import ColumnGeometry
 from models.mujoco_scene import PLATE_RGBA, STUD_RGBA, plate_pieces
 from models.robot_model import RobotModel
+
+CAMERA_OFFSET = (-1.1, -0.9, 0.7)  # [m] from the base: behind, to the right, above
+BODY_RGBA = (0.2, 0.4, 0.9, 1.0)  # the light robot's trunk and legs
+ARM_RGBA = (1.0, 0.45, 0.0, 1.0)  # ... and its arm (orange, as in the meshes)
 
 
 def _rgb(rgba: tuple[float, ...]) -> int:
@@ -45,18 +50,30 @@ class ColumnViewer:
         column: the column to draw.
         robot: the robot model (built if not given).
         zmq_url: an existing meshcat-server to use; a new one is started if ``None``.
+        light: draw the robot with its collision shapes instead of its meshes (for pages
+            saved to a file, e.g. a mission's replay).
     """
 
     def __init__(
-        self, column: ColumnGeometry, robot: RobotModel | None = None, zmq_url: str | None = None
+        self,
+        column: ColumnGeometry,
+        robot: RobotModel | None = None,
+        zmq_url: str | None = None,
+        light: bool = False,
     ) -> None:
         self.column = column
         self.robot = robot or RobotModel()
         self.viewer = meshcat.Visualizer(zmq_url=zmq_url) if zmq_url else meshcat.Visualizer()
         self._draw_column()
-        self.robot_view = MeshcatVisualizer(
-            self.robot.model, self.robot.collision_model, self.robot.visual_model
-        )
+        # light: the collision shapes (boxes, cylinders, spheres) stand in for the meshes,
+        # so a saved page is kilobytes, not the meshes' 27 MB
+        shapes = self.robot.visual_model
+        if light:
+            shapes = self.robot.collision_model.copy()
+            for shape in shapes.geometryObjects:
+                arm = shape.name.startswith("arm")
+                shape.meshColor = np.array(ARM_RGBA if arm else BODY_RGBA)
+        self.robot_view = MeshcatVisualizer(self.robot.model, self.robot.collision_model, shapes)
         self.robot_view.initViewer(viewer=self.viewer, loadModel=False)
         self.robot_view.loadViewerModel(rootNodeName="robot")
 
@@ -89,6 +106,36 @@ class ColumnViewer:
     def display(self, q: np.ndarray) -> None:
         """Show the robot at configuration q (pinocchio order)."""
         self.robot_view.display(q)
+
+    def frame_robot(
+        self, q: np.ndarray, offset: tuple[float, float, float] = CAMERA_OFFSET
+    ) -> None:
+        """Point Meshcat's camera at the robot's base in configuration ``q`` from ``offset``
+        [m] (world x, y, z from the base), and hide the ground grid (at z = 0 it would cut
+        through the column). Meshcat's own default looks at the world origin from beside
+        it, below the top plate, with the robot a few pixels tall."""
+        target = np.asarray(q[:3], dtype=float)
+        self.viewer["/Cameras/default"].set_transform(mt.translation_matrix(target))
+        x, y, z = offset
+        # the camera node sits in Meshcat's y-up frame: world (x, y, z) is (x, z, -y) there
+        self.viewer["/Cameras/default/rotated/<object>"].set_property("position", [x, z, -y])
+        self.viewer["/Grid"].set_property("visible", False)
+
+    def replay_html(self, configurations: np.ndarray, fps: float) -> str:
+        """A self-contained HTML page (Meshcat's static page, three.js inlined) that plays
+        the robot through ``configurations`` (k, nq) at ``fps`` [Hz], offline."""
+        animation = Animation(default_framerate=fps)
+        view = self.robot_view
+        live = view.viewer
+        try:
+            for k, q in enumerate(configurations):
+                with animation.at_frame(self.viewer, k) as frame:
+                    view.viewer = frame  # pinocchio writes the placements into the frame
+                    view.display(q)
+        finally:
+            view.viewer = live
+        self.viewer.set_animation(animation, play=True, repetitions=1)
+        return self.viewer.static_html()
 
     def draw_arrow(
         self,

@@ -48,6 +48,7 @@ def play(
         for n in names
     ]
     viewer = ColumnViewer(column, robot)
+    viewer.frame_robot(trajectories[0].q[0])
     total = sum(t.duration for t in trajectories)
     print(f"Meshcat: open {viewer.url} ({', '.join(names)}, {total:.2f} s)", flush=True)
     data = robot.model.createData()

@@ -6,8 +6,8 @@ mission state and the landed footholds per leg; right, h1 and h2 of the paper's 
 on the true geometry at the measured base over time, with the spans where the filter was
 lifted (the walk to the transition-ready spot and the library playbacks) shaded. Written
 as ``report.png`` and one self-contained ``report.html`` (the figure, the summary table
-and, if ``replay.html`` was written beside it, a link to the 3D replay). Everything is
-computed from ``mission.mcap`` and ``summary.json``. Visualisation only.
+and a 3D replay of the whole mission, Meshcat's static page inlined, which opens offline).
+Everything is computed from ``mission.mcap`` and ``summary.json``. Visualisation only.
 """
 
 from __future__ import annotations
@@ -31,6 +31,9 @@ from player.logging import read_log, topics  # noqa: E402
 from player.mission.states import MissionState  # noqa: E402
 from player.safety import barriers_of_tray  # noqa: E402
 
+REPLAY_FRAMES = 600  # configurations in the 3D replay (about 3 MB of page)
+REPLAY_FPS = 5.0  # [Hz] its playback rate
+REPLAY_CAMERA = (-1.9, -1.7, 1.5)  # [m] from the middle tray's centre: the whole column
 LIFTED = {MissionState.PRE_MOTION.value, MissionState.TRANSITION.value,
           MissionState.POST_MOTION.value}  # fmt: skip
 COLOURS = {
@@ -173,8 +176,26 @@ def draw_report(log_path: str | Path, column: ColumnGeometry, out_path: str | Pa
     return out_path
 
 
-def write_report(run_dir: str | Path, column: ColumnGeometry) -> Path:
-    """``report.png`` and ``report.html`` in ``run_dir`` (from its log and summary)."""
+def replay_html(log_path: str | Path, column: ColumnGeometry, frames: int = REPLAY_FRAMES) -> str:
+    """The mission's 3D replay: Meshcat's self-contained page playing ``frames``
+    configurations of the log's states, evenly spaced in time, at ``REPLAY_FPS``."""
+    from models.meshcat_view import ColumnViewer
+    from models.robot_model import RobotModel
+
+    states = read_log(log_path).get(topics.STATE, [])
+    if not states:
+        return ""
+    step = max(len(states) // frames, 1)
+    configurations = np.array([r["q"] for r in states[::step]])
+    viewer = ColumnViewer(column, RobotModel(), light=True)
+    middle = column.trays[column.n_trays // 2].height
+    viewer.frame_robot(np.array([*column.center, middle]), offset=REPLAY_CAMERA)
+    return viewer.replay_html(configurations, REPLAY_FPS)
+
+
+def write_report(run_dir: str | Path, column: ColumnGeometry, with_replay: bool = True) -> Path:
+    """``report.png`` and ``report.html`` in ``run_dir`` (from its log and summary); the
+    page embeds the 3D replay unless ``with_replay`` is False."""
     run_dir = Path(run_dir)
     png = draw_report(run_dir / "mission.mcap", column, run_dir / "report.png")
     summary_path = run_dir / "summary.json"
@@ -190,10 +211,13 @@ def write_report(run_dir: str | Path, column: ColumnGeometry) -> Path:
         f"<td>{_cell(s['end'])}</td><td>{html.escape(s['figure'] or '')}</td></tr>"
         for s in data.get("states", [])
     )
-    replay = run_dir / "replay.html"
+    replay = replay_html(run_dir / "mission.mcap", column) if with_replay else ""
     replay_part = (
-        f'<h2>3D replay</h2><iframe src="{replay.name}" width="100%" height="600"></iframe>'
-        if replay.is_file()
+        "<h2>3D replay</h2><p>The robot through the mission (Meshcat; drag to turn, "
+        "scroll to zoom; the animation controls are under Open Controls).</p>"
+        f'<iframe title="3D replay" srcdoc="{html.escape(replay)}" width="100%" '
+        'height="640" style="border:0"></iframe>'
+        if replay
         else ""
     )
     page = f"""<!DOCTYPE html>

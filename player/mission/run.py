@@ -119,7 +119,7 @@ def play_mission(
                 runner.event(0.0, "unverified entry", **entry)
         driver.add_tick_hook(MissionRecorder(log, robot, column, driver).on_tick)
         if view:
-            driver.add_tick_hook(_viewer_hook(column, robot))
+            driver.add_tick_hook(_viewer_hook(column, robot, q0, say))
         if push is not None:
             driver.add_tick_hook(_push_hook(driver, backend, push))
         result = driver.run()
@@ -135,19 +135,24 @@ def play_mission(
 
 
 def _viewer_hook(
-    column: ColumnGeometry, robot: RobotModel
+    column: ColumnGeometry, robot: RobotModel, q0: np.ndarray, say: Callable[[str], None]
 ) -> Callable[[RobotState, MotorCommand], None]:
     from models.meshcat_view import ColumnViewer
 
     viewer = ColumnViewer(column, robot)
-    viewer.frame_robot(robot.standing_configuration())
-    print(f"   Meshcat: {viewer.url}", flush=True)
+    viewer.display(q0)
+    viewer.frame_robot(q0)
+    say(f"   Meshcat: open {viewer.url} (the camera follows the robot from tray to tray)")
     next_frame = [0.0]
+    framed_z = [float(q0[2])]
 
     def hook(state: RobotState, _command: MotorCommand) -> None:
         if state.time >= next_frame[0]:
             next_frame[0] = state.time + VIEW_PERIOD
             viewer.display(state.q)
+            if abs(state.q[2] - framed_z[0]) > 0.3:  # on another tray: follow it down or up
+                framed_z[0] = float(state.q[2])
+                viewer.frame_robot(state.q)
 
     return hook
 

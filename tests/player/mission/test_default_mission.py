@@ -127,3 +127,17 @@ def test_the_run_folder_has_the_report_and_the_mission_is_faster_than_real_time(
     summary = run.summary
     assert summary["sim_time_s"] > 400 and summary["realtime_factor"] > 1.0
     assert (folder / "mission.mcap").stat().st_size < 200e6
+
+
+def test_the_report_page_shows_the_robot_in_its_3d_replay(run: Run, tmp_path: Path) -> None:
+    """report.html in headless Chromium: below the figure and the tables, the embedded
+    replay draws the robot (its orange arm) on Meshcat's blue background."""
+    from tests.models.test_meshcat_framing import orange, screenshot
+
+    pixels = screenshot(run.folder / "report.html", tmp_path / "report.png", height=5200)
+    sky = (pixels[..., 2] > 0.35) & (pixels[..., 0] < 0.6)  # Meshcat's background
+    rows = np.flatnonzero(sky.mean(axis=1) > 0.5)
+    runs = np.split(rows, np.flatnonzero(np.diff(rows) > 1) + 1)  # contiguous row blocks
+    frame = max(runs, key=len)
+    assert frame.size > 300, "no replay frame on the page"
+    assert orange(pixels[frame[0] : frame[-1] + 1]).sum() > 200
