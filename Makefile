@@ -21,8 +21,10 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP)  ## create .venv and install the project into it
 
-mission: $(STAMP)  ## play the default simulated mission
-	$(PY) -m player mission
+MISSION_ARGS ?=
+
+mission: $(STAMP)  ## play the default simulated mission: make mission [MISSION_ARGS="--seed 3"]
+	$(PY) -m player mission $(MISSION_ARGS)
 
 test: $(STAMP)  ## run the whole test suite, slow physics cases included
 	$(PY) -m pytest

@@ -4,12 +4,12 @@ Every record is a JSON message on a topic (``/state``, ``/command``, ``/cbf``, `
 ...) whose schema is a JSON Schema registered once per topic. States are decimated to
 ``state_rate`` [Hz] so logging stays off the 1 kHz budget; events are always written.
 
-Nothing is lost when the process dies. Records are written unchunked, straight to the
-file, and the file is flushed to the operating system at least every ``flush_period``
-seconds of wall time and on every event; so after a SIGKILL the file holds every record up
-to at most that long before it, and :func:`read_log` reads a file without its summary (cut
-off mid-record, too). The file is finished (summary and index written) on :meth:`close`,
-which also runs at interpreter exit and from ``with`` blocks.
+Nothing is lost when the process dies. Records go into zstd-compressed chunks, and the
+chunk in progress is closed and flushed to the operating system at least every
+``flush_period`` seconds of wall time and on every event; so after a SIGKILL the file holds
+every record up to at most that long before it, and :func:`read_log` reads a file
+without its summary (cut off mid-record, too). The file is finished (summary and index
+written) on :meth:`close`, which also runs at interpreter exit and from ``with`` blocks.
 """
 
 from __future__ import annotations
@@ -57,8 +57,9 @@ class McapLogger:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.config = config
         self._stream = self.path.open("wb")
-        # unchunked: a chunk is only written once full, and would be lost with the process
-        self._writer = Writer(self._stream, use_chunking=False)
+        # zstd chunks, each closed and flushed by the timer below: a chunk still in memory
+        # would be lost with the process
+        self._writer = Writer(self._stream)
         self._next_flush = monotonic() + config.flush_period
         self._writer.start(profile="", library="column-inspect")
         self._channels: dict[str, int] = {}
@@ -109,7 +110,7 @@ class McapLogger:
         )
         now = monotonic()
         if now >= self._next_flush or topic == topics.EVENT:
-            self._stream.flush()
+            self._writer.flush()  # finishes the chunk in progress and flushes the file
             self._next_flush = now + self.config.flush_period
 
     def log_protobuf(self, topic: str, time: float, message: Any) -> None:

@@ -39,7 +39,8 @@ from player.locomotion import LocomotionStack
 from player.locomotion.path_planner import PathError, plan_path
 from player.messages import MotorCommand, RobotState
 from player.mission.manway_search import ManwaySearch
-from player.mission.mission_file import Mission, work_frame_to_world, work_frame_yaw
+from player.mission.mission_file import Mission, work_frame_to_world
+from player.mission.poses import back_off, search_pose
 from player.mission.states import MissionState, check_change
 from player.runner import Fault, Runner, RunResult
 from player.safety import barriers_of_tray
@@ -48,7 +49,6 @@ from player.verification.criteria import VerifyCriteria
 S = MissionState
 FOOTHOLD_BUFFER = FootstepPlannerConfig().manway_buffer  # [m] the manway box's buffer
 ALIGNED = (0.03, math.radians(3.0))  # [m, rad] a pose this close needs no walk to it
-WAYPOINT_BARRIER = 0.01  # [m^2] h1, h2 of the filter at the manway waypoint, at least
 
 
 @dataclass
@@ -253,7 +253,9 @@ class MissionDriver:
         legs = [goal]
         if all(barriers.enabled):  # round the ellipse, never into the filter's deadlock
             try:
-                legs = plan_path(self.stack.walker.phi, goal, barriers.manway, barriers.rim)
+                assert self.runner.state is not None
+                here = self.stack.walker.phi if self.stack.started else self.runner.state.q[:2]
+                legs = plan_path(here, goal, barriers.manway, barriers.rim)
             except PathError as error:
                 raise HaltError(f"{label}: {error}") from None
         end = self._now() + budget
@@ -378,8 +380,10 @@ class MissionDriver:
         assert self.stack is not None and self.runner.state is not None
         tray, column, p = self.tray, self.column, self.parameters
         if not at_manway:  # a new tray: face where the column says the manway is
-            pose = work_frame_to_world(column, tray, np.array([p.search_distance, 0.0]))
-            yaw = math.remainder(work_frame_yaw(column, tray) + math.pi, math.tau)
+            try:
+                pose, yaw = search_pose(column, tray, p.search_distance, self.stack.walker.filter)
+            except ValueError as error:
+                raise HaltError(str(error)) from None
             q = self.runner.state.q
             far = float(np.hypot(*(q[:2] - pose))) > ALIGNED[0]
             if far or abs(math.remainder(yaw_from_xyzw(q[3:7]) - yaw, math.tau)) > ALIGNED[1]:
@@ -445,15 +449,11 @@ class MissionDriver:
         ready spot (facing the manway, so the camera sees it), or nearer if that is outside
         the filter's safe set; else beside the spot (:func:`approach_point`)."""
         assert self.stack is not None
-        barriers = self.stack.walker.filter
         back = -np.array([math.cos(yaw), math.sin(yaw)])
         distance = self.parameters.approach_distance
-        for scale in (1.0, 0.9, 0.8, 0.7, 0.6):
-            point = first[:2] + scale * distance * back
-            h1 = barriers.manway.value(point) if barriers.manway is not None else math.inf
-            h2 = barriers.rim.value(point) if barriers.rim is not None else math.inf
-            if min(h1, h2) >= WAYPOINT_BARRIER:
-                return point
+        point = back_off(self.stack.walker.filter, first[:2], back, distance)
+        if point is not None:
+            return point
         return approach_point(self.robot, self.column, self.tray, first, distance)
 
     def _to_ready_spot(self, plan: ChainPlan) -> tuple[str, str]:

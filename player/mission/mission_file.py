@@ -270,9 +270,11 @@ def check_mission_in_column(mission: Mission, column: ColumnGeometry) -> None:
 def check_route(mission: Mission, column: ColumnGeometry) -> None:
     """Raise MissionConfigError, naming the field, if a waypoint (or the safe location)
     lies outside the walker's safe set on its tray (inside the filter's manway ellipse or
-    beyond its rim circle), or if the safe set does not join it to the one before."""
+    beyond its rim circle), or if the safe set does not join it to the one before (the
+    first to the tray's search pose)."""
     from player.locomotion.path_planner import PathError, plan_path
     from player.locomotion.stack import tray_filter
+    from player.mission.poses import search_pose
 
     for k, inspection in enumerate(mission.inspections):
         barriers = tray_filter(column, inspection.tray, 1e-3)
@@ -280,7 +282,12 @@ def check_route(mission: Mission, column: ColumnGeometry) -> None:
                   enumerate(inspection.waypoints)]  # fmt: skip
         if k == len(mission.inspections) - 1:
             points.append(("safe_location", mission.safe_location))
-        previous = None
+        try:  # the route starts where the robot searches
+            previous, _ = search_pose(
+                column, inspection.tray, mission.parameters.search_distance, barriers
+            )
+        except ValueError as error:
+            raise MissionConfigError(f"{mission.source}: inspect[{k}].tray: {error}") from None
         for field_name, local in points:
             xy = work_frame_to_world(column, inspection.tray, local)
             where = (
