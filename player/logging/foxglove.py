@@ -28,6 +28,7 @@ from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from foxglove_schemas_protobuf.SpherePrimitive_pb2 import SpherePrimitive
 from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
 from google.protobuf.timestamp_pb2 import Timestamp
+from numpy.typing import ArrayLike
 
 _ERRORS = ("fault", "behaviour failed")
 
@@ -55,10 +56,11 @@ def foxglove_log(time: float, text: str, fields: dict) -> Log:
 
 
 def transform(
-    time: float, parent: str, child: str, translation: Sequence[float], xyzw: Sequence[float]
+    time: float, parent: str, child: str, translation: ArrayLike, xyzw: ArrayLike
 ) -> FrameTransform:
     """One ``foxglove.FrameTransform``: ``child``'s pose in ``parent`` ([m], quaternion)."""
-    x, y, z, w = (float(c) for c in xyzw)
+    x, y, z, w = (float(c) for c in np.asarray(xyzw))
+    translation = np.asarray(translation, dtype=float)
     return FrameTransform(
         timestamp=stamp(time),
         parent_frame_id=parent,
@@ -108,7 +110,7 @@ def tray_entity(
     radius: float,
     height: float,
     thickness: float,
-    manway: tuple[Sequence[float], float, float, float],
+    manway: tuple[ArrayLike, float, float, float],
     buffer: float,
     ellipse: np.ndarray,
     circle: np.ndarray,
@@ -116,7 +118,8 @@ def tray_entity(
     """Tray ``index``: the plate (a disc), the manway box (``manway``: centre [m] (2,), yaw
     [rad], length, width [m]) and its foothold buffer, and the filter's ellipse and circle
     (closed polylines [m] (k, 2) on the plate's surface). Lasts for the whole log."""
-    (mx, my), yaw, length, width = manway
+    hole, yaw, length, width = manway
+    mx, my = (float(v) for v in np.asarray(hole))
     top = height + 0.002
     c, s = math.cos(yaw), math.sin(yaw)
     half = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * 0.5

@@ -332,6 +332,8 @@ class MissionDriver:
                     self._change(S.COMPLETE, self._to_safe())
         except HaltError as halt:
             self._halt(str(halt), halt.damped)
+        except KeyboardInterrupt:  # the operator's stop: damp, keep the record
+            self._halt("operator stop (interrupt)", damped=True)
         result = self.result
         result.success = self.state is S.COMPLETE
         result.sim_time = self._now()
@@ -399,7 +401,7 @@ class MissionDriver:
         assert estimate is not None
         truth = column.manway_vertices_in_world(tray)
         gaps = np.linalg.norm(truth[:, None, :] - estimate.vertices_in_world[None, :, :2], axis=2)
-        error = float(gaps.min(axis=1).max())
+        corner_error = float(gaps.min(axis=1).max())
         self.stack.walker.filter.set_manway_vertices(estimate.vertices_in_world[:, :2])
         self.runner.event(
             result.state.time,
@@ -409,11 +411,11 @@ class MissionDriver:
             images=search.search.images,
             length=estimate.length,
             width=estimate.width,
-            corner_error=error,
+            corner_error=corner_error,
         )
         return (
             f"manway found after {search.search.images} images, {estimate.length:.3f} x "
-            f"{estimate.width:.3f} m, corners within {1000 * error:.1f} mm of the true ones"
+            f"{estimate.width:.3f} m, corners within {1000 * corner_error:.1f} mm of the true ones"
         )
 
     def _inspection(self) -> str:

@@ -141,3 +141,21 @@ def test_the_report_page_shows_the_robot_in_its_3d_replay(run: Run, tmp_path: Pa
     frame = max(runs, key=len)
     assert frame.size > 300, "no replay frame on the page"
     assert orange(pixels[frame[0] : frame[-1] + 1]).sum() > 200
+
+
+def test_the_log_opens_in_foxglove_without_ros(run: Run) -> None:
+    """Foxglove's schemas: every link's transform at 50 Hz, the three trays and their
+    footholds in the scene, every state change in the log panel."""
+    from tests.player.logging.test_foxglove import foxglove_messages
+
+    messages = foxglove_messages(run.folder / "mission.mcap")
+    transforms = messages[topics.TRANSFORMS]
+    assert {name for name, _ in transforms} == {"foxglove.FrameTransforms"}
+    sim_time = run.summary["sim_time_s"]
+    assert len(transforms) > 0.95 * 50 * sim_time  # 50 Hz over the whole mission
+    children = {t.child_frame_id for t in transforms[-1][1].transforms}
+    assert {"base", "FL_calf", "RR_foot", "arm_wheel"} <= children
+    entities = {e.id for _, update in messages[topics.SCENE] for e in update.entities}
+    assert {"tray0", "tray1", "tray2", "tray1 landed", "tray2 planned"} <= entities
+    logs = [entry.message for _, entry in messages[topics.LOG]]
+    assert sum(m.startswith("state:") for m in logs) == len(run.summary["states"])

@@ -144,3 +144,46 @@ def test_the_pushed_transition_is_reported_with_its_failed_criteria(pushed: Run)
     down = pushed.summary["transitions"][-1]
     assert down["name"] == "down" and not down["success"]
     assert any(f.startswith("contact_on_plate") for f in down["failures"]), down
+
+
+def test_a_column_the_library_was_not_made_for_is_refused_by_field(tmp_path: Path) -> None:
+    """Tray spacing matters to the transitions: another one is refused before the robot
+    moves, naming the field (a column differing only in tray radius or manway placement
+    would keep its verdicts)."""
+    from models.column import DEFAULT_COLUMN_FILE
+
+    column = tmp_path / "taller.toml"
+    text = DEFAULT_COLUMN_FILE.read_text()
+    assert 'tray_spacing = "22 in"' in text
+    column.write_text(text.replace('tray_spacing = "22 in"', 'tray_spacing = "24 in"'))
+    mission = write_mission(tmp_path / "m.toml", ONE_TRAY_DOWN, column=column)
+    run = run_mission(tmp_path / "run", "--mission", str(mission), "--library",
+                      str(ROOT / "library" / "data"), timeout=300)  # fmt: skip
+    assert run.code == 2, run.out + run.err
+    assert "tray_spacing" in run.err and run.err.count("\n") == 1
+
+
+def test_an_operator_interrupt_damps_the_robot_and_keeps_the_record(tmp_path: Path) -> None:
+    mission = write_mission(tmp_path / "short.toml", SHORT)
+    folder = tmp_path / "stopped"
+    child = subprocess.Popen(
+        [sys.executable, "-m", "player", "mission", "--out", str(folder), "--mission",
+         str(mission)],
+        stdout=subprocess.PIPE, text=True, cwd=ROOT, env=environment(),
+    )  # fmt: skip
+    try:
+        assert child.stdout is not None
+        for line in child.stdout:
+            if "searching -> " in line:
+                break
+        time.sleep(2.0)
+        child.send_signal(signal.SIGINT)
+        out = child.communicate(timeout=120)[0]
+    finally:
+        child.kill()
+    assert child.returncode == 1, out
+    summary = json.loads((folder / "summary.json").read_text())
+    assert summary["halted"]["reason"] == "operator stop (interrupt)" and summary["damped"]
+    assert "HALTED" in out
+    records = read_log(folder / "mission.mcap")
+    assert records[topics.EVENT][-1]["text"] == "state"
