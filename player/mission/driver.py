@@ -289,7 +289,9 @@ class MissionDriver:
         """Play the mission to Complete or Halt."""
         self._new_tray()
         self._change(S.SEARCHING, f"{len(self.plans)} crossings cleared")
-        at_manway = False
+        at_manway = False  # the next search is the one at the manway
+        ready_next = False  # the manway waypoint is reached: the ready spot is next
+        searched = False  # this crossing's search at the manway is done
         retries = 0
         try:
             while self.state not in (S.COMPLETE, S.HALT):
@@ -302,10 +304,12 @@ class MissionDriver:
                     self._change(S.GO_TO_SAFE if last else S.GO_TO_MANWAY, figure)
                 elif self.state is S.GO_TO_MANWAY:
                     plan = self.plans[self.index]
-                    if not at_manway:
+                    if not ready_next:
                         figure = self._to_manway_waypoint(plan)
-                        if plan.direction == "down":  # the hole is in this plate: look again
-                            at_manway = True
+                        ready_next = True
+                        # the hole is in this plate: look again, once (not on a re-approach)
+                        if plan.direction == "down" and not searched:
+                            at_manway = searched = True
                             self._change(S.SEARCHING, figure)
                             continue
                     refusal, figure = self._to_ready_spot(plan)
@@ -313,7 +317,7 @@ class MissionDriver:
                         retries += 1
                         if retries > self.parameters.start_retries:
                             raise HaltError(f"{refusal} ({retries - 1} re-approaches)")
-                        at_manway = False
+                        ready_next = False
                         self._change(S.GO_TO_MANWAY, f"start refused ({retries}): {refusal}")
                         continue
                     self._change(S.PRE_MOTION, figure)
@@ -323,7 +327,8 @@ class MissionDriver:
                     figure = self._play(self.plans[self.index], stage)
                     if self.state is S.POST_MOTION:
                         self.index += 1
-                        at_manway, retries = False, 0
+                        at_manway = ready_next = searched = False
+                        retries = 0
                         self._new_tray()
                         self._change(S.SEARCHING, figure)
                     else:
@@ -469,6 +474,14 @@ class MissionDriver:
         self._record_waypoint("transition-ready spot", first[:2], distance, heading=heading)
         assert self.runner.state is not None
         refusal = plan.playbacks[0].start_refusal(self.runner.state.q)
+        p = self.parameters
+        if not refusal and (distance > p.ready_tolerance or heading > p.ready_heading_tolerance):
+            refusal = (
+                f"ready spot: the base stands {100 * distance:.1f} cm and "
+                f"{math.degrees(heading):.1f} deg from the first knot, beyond the mission's "
+                f"ready tolerance ({100 * p.ready_tolerance:.1f} cm, "
+                f"{math.degrees(p.ready_heading_tolerance):.1f} deg): re-approach"
+            )
         figure = f"ready spot within {100 * distance:.1f} cm, {math.degrees(heading):.1f} deg"
         return refusal, figure
 

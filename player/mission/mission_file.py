@@ -59,6 +59,9 @@ class MissionParameters:
         turn_time: [s] budget of a walk that also turns the heading round.
         playback_margin: [s] a playback's budget is its duration plus this.
         start_retries: [-] refused starts that send the mission back to go-to-manway.
+        ready_tolerance: [m] the base at the transition-ready spot within this of the first
+            knot, else the start is refused (the playback's own bound is wider).
+        ready_heading_tolerance: [rad] ... and its heading within this.
         halt_time: [s] the Halt state holds (or damps) this long before the run ends.
         fall_tilt: [rad] measured roll or pitch beyond this is a fall.
         fall_height: [m] a base lower than this above the plate it stands on is a fall.
@@ -71,6 +74,8 @@ class MissionParameters:
     turn_time: float = 120.0
     playback_margin: float = 10.0
     start_retries: int = 2
+    ready_tolerance: float = 0.01
+    ready_heading_tolerance: float = 0.035  # 2 deg
     halt_time: float = 2.0
     fall_tilt: float = 0.6
     fall_height: float = 0.12

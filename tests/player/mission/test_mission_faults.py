@@ -187,3 +187,24 @@ def test_an_operator_interrupt_damps_the_robot_and_keeps_the_record(tmp_path: Pa
     assert "HALTED" in out
     records = read_log(folder / "mission.mcap")
     assert records[topics.EVENT][-1]["text"] == "state"
+
+
+def test_a_refused_start_re_approaches_twice_then_halts(tmp_path: Path) -> None:
+    """A ready tolerance no walk can meet (0.5 mm): the mission goes back to the manway
+    waypoint and tries again, twice, then halts holding the robot (no fall, no damping)."""
+    body = ONE_TRAY_DOWN + "[parameters]\nready_tolerance = 0.0005\n"
+    mission = write_mission(tmp_path / "strict.toml", body)
+    run = run_mission(tmp_path / "run", "--mission", str(mission))
+    assert run.code == 1, run.out[-3000:] + run.err[-3000:]
+    summary = run.summary
+    assert summary["halted"]["state"] == MissionState.GO_TO_MANWAY.value
+    assert (
+        "re-approach" in summary["halted"]["reason"]
+        and "(2 re-approaches)" in summary["halted"]["reason"]
+    )
+    assert not summary["damped"] and not summary["fell"]
+    ready = [w for w in summary["waypoints"] if w["name"] == "transition-ready spot"]
+    assert len(ready) == 3  # the first try and two re-approaches
+    states = [s["state"] for s in summary["states"]]
+    assert states.count(MissionState.SEARCHING.value) == 2  # the manway searched once there
+    assert summary["transitions"] == []  # nothing played
