@@ -16,12 +16,18 @@ import math
 
 import numpy as np
 import pinocchio as pin
+from scipy.spatial.transform import Rotation
 
 from models.column import ColumnGeometry
 from models.robot_model import RobotModel
 from player.gait import FootstepPlannerConfig
 from player.logging import McapLogger, topics
-from player.logging.foxglove import footholds_entity, frame_transforms, scene_update, tray_entity
+from player.logging.foxglove import (
+    FrameTransformsWriter,
+    footholds_entity,
+    scene_update,
+    tray_entity,
+)
 from player.messages import MotorCommand, RobotState
 from player.mission.driver import MissionDriver
 from player.safety import ManwayBarrier, RimBarrier
@@ -71,7 +77,10 @@ class MissionRecorder:
         self._data = robot.model.createData()
         bodies = [k for k, f in enumerate(robot.model.frames) if f.type == pin.FrameType.BODY]
         self._base = next(k for k in bodies if robot.model.frames[k].parentJoint == 1)
-        self._links = [(robot.model.frames[k].name, k) for k in bodies if k != self._base]
+        links = [k for k in bodies if k != self._base]
+        self._frames = [self._base, *links]
+        self._poses = np.zeros((len(self._frames), 4, 4))
+        self._tf = FrameTransformsWriter([robot.model.frames[k].name for k in links])
         self._drawn: dict[int, object] = {}  # tray -> the manway barrier drawn
         self._walk: object | None = None
         self._landed: list[np.ndarray] = []
@@ -102,16 +111,21 @@ class MissionRecorder:
             self._scene(time)
 
     def _transforms(self, state: RobotState) -> None:
+        """world -> base from q, base -> every link from pinocchio's kinematics, batched."""
         model, data = self.robot.model, self._data
         pin.framesForwardKinematics(model, data, state.q)
-        base_inverse = data.oMf[self._base].inverse()
-        links = []
-        for name, frame in self._links:
-            pose = base_inverse * data.oMf[frame]
-            links.append((name, pose.translation, pin.Quaternion(pose.rotation).coeffs()))
-        self.log.log_protobuf(
-            topics.TRANSFORMS, state.time, frame_transforms(state.time, state.q, links)
-        )
+        poses = self._poses
+        for row, frame in enumerate(self._frames):
+            poses[row] = data.oMf[frame].homogeneous
+        base_rotation, base_position = poses[0, :3, :3], poses[0, :3, 3]
+        # in the base: R_b^T R_i and R_b^T (p_i - p_b)
+        rotations = np.einsum("ji,njk->nik", base_rotation, poses[:, :3, :3])
+        positions = (poses[:, :3, 3] - base_position) @ base_rotation
+        positions[0] = state.q[:3]
+        quaternions = Rotation.from_matrix(rotations).as_quat()  # x, y, z, w
+        quaternions[0] = state.q[3:7]
+        message = self._tf.fill(state.time, positions, quaternions)
+        self.log.log_protobuf(topics.TRANSFORMS, state.time, message)
 
     def _scene(self, time: float) -> None:
         driver, column = self.driver, self.column

@@ -13,7 +13,9 @@ Everything is computed from ``mission.mcap`` and ``summary.json``. Visualisation
 from __future__ import annotations
 
 import base64
+import contextlib
 import html
+import io
 import json
 import math
 from pathlib import Path
@@ -187,7 +189,8 @@ def replay_html(log_path: str | Path, column: ColumnGeometry, frames: int = REPL
         return ""
     step = max(len(states) // frames, 1)
     configurations = np.array([r["q"] for r in states[::step]])
-    viewer = ColumnViewer(column, RobotModel(), light=True)
+    with contextlib.redirect_stdout(io.StringIO()):  # Meshcat announces its server's URL
+        viewer = ColumnViewer(column, RobotModel(), light=True)
     middle = column.trays[column.n_trays // 2].height
     viewer.frame_robot(np.array([*column.center, middle]), offset=REPLAY_CAMERA)
     return viewer.replay_html(configurations, REPLAY_FPS)

@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
@@ -60,3 +61,36 @@ def test_events_transforms_and_scene_are_foxglove_messages(tmp_path: Path) -> No
     plate = scene.entities[0].cylinders[0]
     assert plate.pose.position.x == 0.0 and plate.size.x == 2 * 0.889  # the tray, not the hole
     assert len(scene.entities[0].lines) == 3 and len(scene.entities[1].spheres) == 1
+
+
+def test_the_missions_link_transforms_match_pinocchio(tmp_path: Path) -> None:
+    """The recorder's batched base -> link poses against pinocchio's SE3 algebra."""
+    import pinocchio as pin
+
+    from models import default_column
+    from models.robot_model import RobotModel
+    from player.messages import RobotState
+    from player.mission.recorder import MissionRecorder
+
+    class Idle:  # a driver between states: no stack, no walk
+        stack = walking = current_walk = None
+        tray = 0
+
+    robot = RobotModel()
+    q = robot.standing_configuration(0.3, -0.2, 0.7, 1.1)
+    q[7:] += 0.1 * np.sin(np.arange(q.size - 7))
+    path = tmp_path / "tf.mcap"
+    with McapLogger(path) as log:
+        recorder = MissionRecorder(log, robot, default_column(), Idle())  # type: ignore[arg-type]
+        recorder._transforms(RobotState(time=1.25, q=q, v=np.zeros(robot.nv)))
+    ((_, message),) = foxglove_messages(path)[topics.TRANSFORMS]
+    model, data = robot.model, robot.model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    base = data.oMf[model.getFrameId("trunk")]
+    assert message.transforms[0].translation.x == pytest.approx(0.3)
+    assert len(message.transforms) == 1 + 28
+    for item in message.transforms[1:]:
+        expected = base.inverse() * data.oMf[model.getFrameId(item.child_frame_id)]
+        t, r = item.translation, item.rotation
+        got = pin.XYZQUATToSE3(np.array([t.x, t.y, t.z, r.x, r.y, r.z, r.w]))
+        assert np.abs(pin.log6(expected.inverse() * got).vector).max() < 1e-9, item.child_frame_id
