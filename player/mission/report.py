@@ -166,7 +166,8 @@ def draw_report(log_path: str | Path, column: ColumnGeometry, out_path: str | Pa
             for a, b in lifted:
                 if b > start and a < stop:
                     right.axvspan(max(a, start), min(b, stop), color="0.85", lw=0)
-            right.axvspan(0, 0, color="0.85", label="filter lifted")
+            right.axvspan(start, start, color="0.85", label="filter lifted")
+            right.set_xlim(start, stop)
         right.axhline(0.0, color="k", lw=0.5)
         right.set_xlabel("t [s]")
         right.set_title(f"tray {tray_index}: barriers at the measured base")
