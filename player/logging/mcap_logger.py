@@ -98,20 +98,7 @@ class McapLogger:
             if isinstance(value, np.ndarray):  # 1 um, 1 urad: the file half as big as repr's
                 value = np.round(value, DECIMALS).tolist()
             message[key] = value
-        channel = self._channel(topic, message)
-        stamp = int(round(time * 1e9))
-        self._sequence += 1
-        self._writer.add_message(
-            channel,
-            log_time=stamp,
-            publish_time=stamp,
-            data=json.dumps(message).encode(),
-            sequence=self._sequence,
-        )
-        now = monotonic()
-        if now >= self._next_flush or topic == topics.EVENT:
-            self._writer.flush()  # finishes the chunk in progress and flushes the file
-            self._next_flush = now + self.config.flush_period
+        self._write(topic, self._channel(topic, message), time, json.dumps(message).encode())
 
     def log_protobuf(self, topic: str, time: float, message: Any) -> None:
         """Write one protobuf ``message`` (e.g. a Foxglove schema) at ``time`` [s]; its
@@ -129,15 +116,20 @@ class McapLogger:
                 topic=topic, message_encoding="protobuf", schema_id=schema_id
             )
             self._channels[topic] = channel
+        self._write(topic, channel, time, message.SerializeToString())
+
+    def _write(self, topic: str, channel: int, time: float, data: bytes) -> None:
+        """Add one message at ``time`` [s]; close and flush the chunk when the flush period
+        has passed or the message is an event, so a killed process loses at most that."""
         stamp = int(round(time * 1e9))
         self._sequence += 1
         self._writer.add_message(
-            channel,
-            log_time=stamp,
-            publish_time=stamp,
-            data=message.SerializeToString(),
-            sequence=self._sequence,
+            channel, log_time=stamp, publish_time=stamp, data=data, sequence=self._sequence
         )
+        now = monotonic()
+        if now >= self._next_flush or topic == topics.EVENT:
+            self._writer.flush()  # finishes the chunk in progress and flushes the file
+            self._next_flush = now + self.config.flush_period
 
     def log_sample(self, topic: str, time: float, **fields: Any) -> None:
         """Like :meth:`log`, but at most ``config.state_rate`` records per second per topic."""

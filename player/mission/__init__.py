@@ -1,7 +1,6 @@
-"""Mission parts above locomotion: the manway search and the tray walk (paper sec. III-E,
-III-F)."""
+"""The mission (paper sec. III-E, III-F and Fig. 4): the manway search, mission files, the
+state machine and its driver, the run folder's summary and report."""
 
 from player.mission.manway_search import ManwaySearch, ManwaySearchConfig
-from player.mission.tray_walk import TrayWalkConfig, TrayWalkOutcome, walk_tray
 
-__all__ = ["ManwaySearch", "ManwaySearchConfig", "TrayWalkConfig", "TrayWalkOutcome", "walk_tray"]
+__all__ = ["ManwaySearch", "ManwaySearchConfig"]

@@ -8,37 +8,14 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
 from pathlib import Path
 
 import numpy as np
 
+from library.metadata import code_version
 from player.mission.driver import MissionResult
 
 TIMING_FIELDS = ("wall_time_s", "realtime_factor", "max_tick_us", "p99_tick_us", "p50_tick_us")
-_ROOT = Path(__file__).resolve().parents[2]
-
-
-def code_version() -> str:
-    """The git commit of the code (``-dirty`` if changed), or ``unknown`` outside git."""
-    try:
-        commit = subprocess.run(
-            ["git", "-C", str(_ROOT), "rev-parse", "HEAD"],
-            capture_output=True,
-            text=True,
-            timeout=5,
-            check=True,
-        ).stdout.strip()
-        dirty = subprocess.run(
-            ["git", "-C", str(_ROOT), "status", "--porcelain", "--untracked-files=no"],
-            capture_output=True,
-            text=True,
-            timeout=5,
-            check=True,
-        ).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-    return commit + ("-dirty" if dirty else "")
 
 
 def _finite(value: float) -> float | None:

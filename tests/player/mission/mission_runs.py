@@ -55,11 +55,38 @@ def run_mission(folder: Path, *args: str, timeout: float = 1800) -> Run:
     return Run(done.returncode, done.stdout, done.stderr, folder)
 
 
+def start_mission_and_wait_for(folder: Path, text: str, *args: str) -> subprocess.Popen:
+    """``python -m player mission --out folder *args`` started, once it has printed a line
+    holding ``text`` (e.g. the search's state change); the caller stops it."""
+    child = subprocess.Popen(
+        [sys.executable, "-m", "player", "mission", "--out", str(folder), *args],
+        stdout=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
+        env=environment(),
+    )
+    assert child.stdout is not None
+    for line in child.stdout:
+        if text in line:
+            return child
+    child.kill()
+    raise AssertionError(f"the mission ended before printing {text!r}")
+
+
 def write_mission(path: Path, body: str, column: Path = DEFAULT_COLUMN_FILE) -> Path:
     """A mission file at ``path`` in the default column (``body``: the rest of it)."""
     path.write_text(f'column = "{column}"\n{body}')
     return path
 
+
+SHORT = """
+direction = "down"
+start_pose = ["-22 in", "0 in", "0 deg"]
+safe_location = [0.70, 0.2]
+[[inspect]]
+tray = 0
+waypoints = []
+"""
 
 ONE_TRAY_DOWN = """
 direction = "down"

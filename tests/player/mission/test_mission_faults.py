@@ -7,8 +7,6 @@ from __future__ import annotations
 
 import json
 import signal
-import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -20,22 +18,14 @@ from player.mission.summary import TIMING_FIELDS
 from tests.player.mission.mission_runs import (
     ONE_TRAY_DOWN,
     ROOT,
+    SHORT,
     Run,
-    environment,
     run_mission,
+    start_mission_and_wait_for,
     write_mission,
 )
 
 pytestmark = pytest.mark.slow
-
-SHORT = """
-direction = "down"
-start_pose = ["-22 in", "0 in", "0 deg"]
-safe_location = [0.70, 0.2]
-[[inspect]]
-tray = 0
-waypoints = []
-"""
 
 
 @pytest.fixture(scope="module")
@@ -79,16 +69,9 @@ def test_the_same_seed_gives_the_same_summary(tmp_path: Path) -> None:
 def test_a_mission_killed_with_sigkill_leaves_a_readable_log(tmp_path: Path) -> None:
     mission = write_mission(tmp_path / "short.toml", SHORT)
     folder = tmp_path / "killed"
-    child = subprocess.Popen(
-        [sys.executable, "-m", "player", "mission", "--out", str(folder), "--mission",
-         str(mission)],
-        stdout=subprocess.PIPE, text=True, cwd=ROOT, env=environment(),
-    )  # fmt: skip
+    # once the search has found the manway
+    child = start_mission_and_wait_for(folder, "searching -> ", "--mission", str(mission))
     try:
-        assert child.stdout is not None
-        for line in child.stdout:  # until the search has found the manway
-            if "searching -> " in line:
-                break
         time.sleep(3.0)
         child.send_signal(signal.SIGKILL)
         child.wait(timeout=30)
@@ -166,16 +149,8 @@ def test_a_column_the_library_was_not_made_for_is_refused_by_field(tmp_path: Pat
 def test_an_operator_interrupt_damps_the_robot_and_keeps_the_record(tmp_path: Path) -> None:
     mission = write_mission(tmp_path / "short.toml", SHORT)
     folder = tmp_path / "stopped"
-    child = subprocess.Popen(
-        [sys.executable, "-m", "player", "mission", "--out", str(folder), "--mission",
-         str(mission)],
-        stdout=subprocess.PIPE, text=True, cwd=ROOT, env=environment(),
-    )  # fmt: skip
+    child = start_mission_and_wait_for(folder, "searching -> ", "--mission", str(mission))
     try:
-        assert child.stdout is not None
-        for line in child.stdout:
-            if "searching -> " in line:
-                break
         time.sleep(2.0)
         child.send_signal(signal.SIGINT)
         out = child.communicate(timeout=120)[0]
