@@ -7,6 +7,7 @@ the player computes from its own robot state, never a simulator.
 from __future__ import annotations
 
 import abc
+from typing import Protocol
 
 import numpy as np
 
@@ -39,5 +40,29 @@ class DepthCamera(abc.ABC):
             SensorError: the camera failed.
         """
 
+    def capture(self) -> np.ndarray:
+        """The latest raw frame (height, width), which :meth:`image_model` turns into the
+        depth image; cheap, so a detector in another process can do the rest.
+
+        Raises:
+            SensorError: the camera failed.
+        """
+        return self.latest_image()
+
+    def image_model(self) -> ImageModel | None:
+        """What turns :meth:`capture` into :meth:`latest_image` (a simulator's sensor noise),
+        picklable so that it may run in another process; None when the frame is the image.
+        It carries its own random draws: a caller that uses it should take every image
+        through it."""
+        return None
+
     def close(self) -> None:  # noqa: B027 - optional hook
         """Release the camera."""
+
+
+class ImageModel(Protocol):
+    """Turns a camera's raw frame into its depth image [m] (e.g. a simulator's noise)."""
+
+    def apply(self, raw: np.ndarray) -> np.ndarray:
+        """The depth image (height, width) [m] of the raw frame."""
+        ...

@@ -39,14 +39,20 @@ class MujocoDepthCamera(DepthCamera):
             width, height, math.radians(float(model.cam_fovy[camera_id]))
         )
         self._renderer: DepthRenderer | None = None
-        self._noise: DepthNoiseModel | None = None
+        self._noise = DepthNoiseModel(self.intrinsics, seed=seed)
 
     def latest_image(self) -> np.ndarray:
+        return self._noise.apply(self.capture())
+
+    def capture(self) -> np.ndarray:
+        """The clean render (height, width) [m] of the current simulation state."""
         if self._renderer is None:
             self._renderer = DepthRenderer(self._model, self._camera)
-            self._noise = DepthNoiseModel(self._renderer.intrinsics, seed=self._seed)
-        assert self._noise is not None
-        return self._noise.apply(self._renderer.render(self._data))
+        return self._renderer.render(self._data)
+
+    def image_model(self) -> DepthNoiseModel:
+        """The sensor's noise (:class:`DepthNoiseModel`), seeded by the backend's seed."""
+        return self._noise
 
     def close(self) -> None:
         if self._renderer is not None:

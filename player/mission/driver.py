@@ -38,6 +38,7 @@ from player.gait import FootstepPlannerConfig
 from player.locomotion import LocomotionStack
 from player.locomotion.path_planner import PathError, plan_path
 from player.messages import MotorCommand, RobotState
+from player.mission.detection_pipeline import DetectionPipeline, InlineDetection
 from player.mission.manway_search import ManwaySearch
 from player.mission.mission_file import Mission, work_frame_to_world
 from player.mission.poses import back_off, search_pose
@@ -112,6 +113,7 @@ class MissionDriver:
         allow_unverified: play entries without a passing verdict (logged).
         on_progress: called with one line per state change.
         seed: seed of the perception's random draws.
+        detection: where the manway detector runs (default: inline, in this process).
     """
 
     def __init__(
@@ -125,8 +127,10 @@ class MissionDriver:
         allow_unverified: bool = False,
         on_progress: Callable[[str], None] | None = None,
         seed: int = 0,
+        detection: DetectionPipeline | None = None,
     ) -> None:
         self.seed = seed
+        self.detection = detection or InlineDetection()
         self.mission, self.column, self.robot = mission, column, robot
         self.backend, self.runner = backend, runner
         self.parameters = mission.parameters
@@ -397,7 +401,14 @@ class MissionDriver:
                 self._walk(pose, "search pose", self._budget_left(), yaw=yaw)
         search = SearchManway(
             self.stack,
-            ManwaySearch(self.robot, column, tray, self.camera.intrinsics, seed=self.seed),
+            ManwaySearch(
+                self.robot,
+                column,
+                tray,
+                self.camera.intrinsics,
+                seed=self.seed,
+                pipeline=self.detection,
+            ),
             self.camera,
             time_budget=min(p.search_time, self._budget_left()),
         )

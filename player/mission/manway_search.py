@@ -1,8 +1,10 @@
 """``ManwaySearch``: collect the paper's 100 manway measurements while the robot stands.
 
-Every ``period`` seconds of robot time it takes one depth image from the camera, the
-camera pose from the robot's own state (the paper's :math:`R_{P|G}, \\varphi_p`), runs the
-detector, and feeds the accumulator. When the accumulator has its N samples it returns
+Every ``period`` seconds of robot time it takes one frame from the camera and the camera
+pose from the robot's own state (the paper's :math:`R_{P|G}, \\varphi_p`), and hands both to
+a :class:`~player.mission.detection_pipeline.DetectionPipeline`; the frame's detection
+is collected at the next period (one period behind, so that the detector can run beside
+the control loop) and fed to the accumulator. When the accumulator has its N samples it returns
 the averaged :class:`~player.perception.ManwayEstimate`, or a
 :class:`~player.perception.ManwayNotFound` with the reason (the accumulator gives up after
 a set number of images). The paper's body yaw sweep (+-0.3 rad over 2 s, repeated until
@@ -19,6 +21,7 @@ from models.column import ColumnGeometry
 from models.robot_model import RobotModel
 from player.backends.camera import DepthCamera
 from player.messages import RobotState
+from player.mission.detection_pipeline import DetectionPipeline, InlineDetection
 from player.perception import (
     CameraIntrinsics,
     ManwayAccumulator,
@@ -47,6 +50,8 @@ class ManwaySearch:
         intrinsics: the depth camera's intrinsics.
         config: timing.
         seed: seed of the detector's random draws (RANSAC hypotheses).
+        pipeline: where the detector runs (default: inline, in this process); the search
+            configures it for this tray on its first frame.
     """
 
     def __init__(
@@ -57,14 +62,18 @@ class ManwaySearch:
         intrinsics: CameraIntrinsics,
         config: ManwaySearchConfig = ManwaySearchConfig(),
         seed: int = 0,
+        pipeline: DetectionPipeline | None = None,
     ) -> None:
         self.robot = robot
+        self.pipeline = pipeline or InlineDetection()
         self.config = config
         self.detector = ManwayDetector.from_column(
             intrinsics, column, tray_index, ManwayDetectorConfig(seed=seed)
         )
         self.accumulator = ManwayAccumulator.from_column(column, tray_index)
         self.images = 0
+        self._pending = False  # a frame's detection is to be collected
+        self._configured = False
         self._next_time = -math.inf
         self._sweep_start: float | None = None
 
@@ -81,11 +90,26 @@ class ManwaySearch:
         return amplitude * math.sin(phase), amplitude * omega * math.cos(phase)
 
     def step(self, state: RobotState, camera: DepthCamera) -> ManwayResult | None:
-        """Take an image if one is due; return the final result once there is one."""
+        """If a frame is due: collect the last frame's detection, then take the next frame;
+        return the final result once there is one (then no further frame is taken).
+
+        Raises:
+            SensorError: the camera or a frame failed.
+            BackendError: the detection pipeline failed.
+        """
         if state.time < self._next_time:
             return None
         self._next_time = state.time + self.config.period
-        depth = camera.latest_image()
-        pose = camera.transform_camera_to_world(state.q)
+        if self._pending:
+            self._pending = False
+            result = self.accumulator.add(self.pipeline.collect())
+            if result is not None:
+                return result
+        if not self._configured:
+            self.pipeline.configure(self.detector, camera.image_model())
+            self._configured = True
+        raw = camera.capture()
+        self.pipeline.submit(raw, camera.transform_camera_to_world(state.q), state.time)
+        self._pending = True
         self.images += 1
-        return self.accumulator.add(self.detector.detect(depth, pose, timestamp=state.time))
+        return None

@@ -20,6 +20,7 @@ from models.rotations import yaw_from_xyzw
 from player.backends import MujocoBackend, MujocoBackendConfig
 from player.logging import McapLogger
 from player.messages import MotorCommand, RobotState
+from player.mission.detection_pipeline import WorkerDetection
 from player.mission.driver import MissionDriver, MissionResult
 from player.mission.mission_file import Mission
 from player.mission.recorder import MissionRecorder
@@ -95,7 +96,11 @@ def play_mission(
     x, y, yaw = mission.start_pose or column.robot_start
     config = MujocoBackendConfig(camera_seed=seed)
     say = on_progress or (lambda _line: None)
-    with MujocoBackend(column, robot, config) as backend, McapLogger(out / "mission.mcap") as log:
+    with (
+        MujocoBackend(column, robot, config) as backend,
+        McapLogger(out / "mission.mcap") as log,
+        WorkerDetection() as detection,
+    ):
         runner = Runner(backend, robot, log=log)
         q0 = robot.standing_configuration(
             x=x, y=y, yaw=yaw, ground_height=column.trays[first].height
@@ -111,6 +116,7 @@ def play_mission(
             allow_unverified=allow_unverified,
             on_progress=say,
             seed=seed,
+            detection=detection,
         )
         for entry in driver.result.entries:
             if not entry["verified"]:
@@ -122,6 +128,10 @@ def play_mission(
             driver.add_tick_hook(_viewer_hook(column, robot, q0, say))
         if push is not None:
             driver.add_tick_hook(_push_hook(driver, backend, push))
+        # Before the robot moves: the camera's GL context and the detector's worker start
+        # (else the first image would stall a control tick for a quarter of a second).
+        driver.camera.capture()
+        detection.wait_ready()
         result = driver.run()
     data = summary(result, seed, mission.source, column.source)
     write_summary(data, out / "summary.json")
