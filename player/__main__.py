@@ -69,6 +69,7 @@ def _mission(args: argparse.Namespace) -> int:
             view=args.view,
             push=push,
             on_progress=lambda line: print(line, flush=True),
+            estimator=args.estimator,
         )
     except (library.LibraryError, HeadingError, ValueError) as error:
         raise InputError(str(error)) from None
@@ -279,6 +280,12 @@ def _parser() -> argparse.ArgumentParser:
     mission.add_argument("--out", default=None, help="run folder (default: runs/<timestamp>)")
     mission.add_argument("--seed", type=int, default=0, help="seed of every random draw")
     mission.add_argument("--view", action="store_true", help="stream the mission to Meshcat")
+    mission.add_argument(
+        "--estimator",
+        action="store_true",
+        help="withhold the simulator's truth: run on the state estimator (noisy IMU, encoders, "
+        "foot forces), the truth only judging safety",
+    )
     mission.add_argument(
         "--push",
         default=None,

@@ -16,7 +16,7 @@ forces come from MuJoCo's sensors, which are computed before the last integratio
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -26,6 +26,7 @@ from models.mujoco_scene import ROOT_JOINT, build_scene, contact_geom_names
 from models.robot_model import RobotModel
 from models.state_conversion import StateConversion
 from player.backends.base import DAMPING, check_finite, check_state
+from player.backends.imu_noise import ImuNoiseConfig, ImuNoiseModel
 from player.backends.mujoco_camera import MujocoDepthCamera
 from player.backends.simulation import SimulationBackend
 from player.exceptions import BackendError
@@ -40,6 +41,11 @@ class MujocoBackendConfig:
     damping: float = DAMPING  # [N m s / rad or N s / m] joint damping applied by ``damp``
     substeps: int = 1  # physics steps per control period
     camera_seed: int = 0  # seed of the depth camera's noise
+    # Deliver only what the real robot measures: no ``Measurement.true_state``, and the IMU
+    # with the bias and noise of ``imu_noise`` (the player must then run on an estimator).
+    measured_only: bool = False
+    imu_noise: ImuNoiseConfig = field(default_factory=ImuNoiseConfig)
+    imu_seed: int = 0  # seed of the IMU's noise
 
 
 class MujocoBackend(SimulationBackend):
@@ -106,6 +112,9 @@ class MujocoBackend(SimulationBackend):
         self._root_body = int(self.model.joint(ROOT_JOINT).bodyid[0])
         self._contact_force = np.zeros(6)
         self._started = False
+        self._imu_noise = (
+            ImuNoiseModel(config.imu_noise, config.imu_seed) if config.measured_only else None
+        )
         self.depth_camera: MujocoDepthCamera | None = MujocoDepthCamera(
             robot, self.model, self.data, config.camera_seed
         )
@@ -181,20 +190,27 @@ class MujocoBackend(SimulationBackend):
         return RobotState(time=float(self.data.time), q=q, v=v)
 
     def measure(self) -> Measurement:
-        """What the robot's sensors read now, with the exact state beside it."""
+        """What the robot's sensors read now, with the exact state beside it (unless
+        ``measured_only``: then the IMU is noisy and the exact state withheld; the
+        simulation's :meth:`true_state` still judges the robot)."""
         data = self.data
         truth = self.true_state()  # checked: q and v finite
         q, v, sensors = truth.q, truth.v, data.sensordata
         if not math.isfinite(float(sensors.sum())):
             check_finite(("sensordata", sensors))
+        accelerometer = sensors[self._accelerometer].copy()
+        if self._imu_noise is None:
+            imu = ImuReading(q[3:7], v[3:6], accelerometer)
+        else:
+            imu = ImuReading(*self._imu_noise.apply(q[3:7], v[3:6], accelerometer, self.dt))
         return Measurement(
             time=truth.time,
             joint_position=q[self._act_q],
             joint_velocity=v[self._act_v],
             joint_torque=data.actuator_force[self.actuator_ids],
-            imu=ImuReading(q[3:7], v[3:6], sensors[self._accelerometer].copy()),
+            imu=imu,
             foot_force=sensors[self._feet],
-            true_state=truth,
+            true_state=None if self._imu_noise is not None else truth,
         )
 
     # ---------------------------------------------------------------- simulation only

@@ -163,6 +163,13 @@ class PlayTrajectory(Behaviour):
         """[s] trajectory time of the last command, from its start."""
         return max(self._tick - 1, 0) * self.dt
 
+    def scheduled_feet(self, out: np.ndarray) -> None:
+        """Write which feet (FL, FR, RL, RR) the entry schedules in contact at the last
+        command's time into ``out`` (4,) bool (what a state estimator is told)."""
+        t = min(self.trajectory.start_time + self.elapsed, self.trajectory.end_time)
+        self.sampler.contact_state(t, self._contacts)
+        np.copyto(out, self._contacts[:4])
+
     def tick(self, state: RobotState) -> MotorCommand | None:
         if self.status is not Status.RUNNING:
             return None

@@ -10,3 +10,4 @@ WALK = "/walk"  # velocity (the filtered nu), qp_solve_us, tick_us: the walking 
 LOG = "/log"  # foxglove.Log: every event, for Foxglove's log panel
 TRANSFORMS = "/tf"  # foxglove.FrameTransforms: world -> base and base -> every link, 50 Hz
 SCENE = "/scene"  # foxglove.SceneUpdate: trays, manway boxes, barriers, footholds
+TRUTH = "/truth"  # q, v: the simulator's true state beside the estimate (estimator runs), decimated

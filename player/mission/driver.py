@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
 from models.column import ColumnGeometry
 from models.robot_model import RobotModel, base_roll_pitch
@@ -33,6 +34,7 @@ from player.backends.camera import DepthCamera
 from player.behaviours import Hold, HoldConfig, PlayTrajectory, SearchManway, Status
 from player.behaviours.walk_to import WalkTo
 from player.chain import ChainPlan, StageOutcome, approach_point, plan_chain, play_entry
+from player.estimation import EstimatedStateSource, rigid_fit_2d
 from player.exceptions import FallError
 from player.gait import FootstepPlannerConfig
 from player.locomotion import LocomotionStack
@@ -90,6 +92,8 @@ class MissionResult:
     sim_time: float = 0.0
     wall_time: float = 0.0
     entries: list[dict] = field(default_factory=list)
+    estimation: list[dict] = field(default_factory=list)  # the estimate's errors, measured
+    max_estimate_error: float = 0.0  # [m] largest base position error (horizontal)
 
 
 class HaltError(Exception):
@@ -131,6 +135,11 @@ class MissionDriver:
     ) -> None:
         self.seed = seed
         self.detection = detection or InlineDetection()
+        self._plate_heights = np.array([tray.height for tray in column.trays])  # [m]
+        self._plan_data = robot.model.createData()  # the planned feet, for the estimator
+        self._foot_ids = [robot.frame_id(f) for f in robot.foot_frames]
+        source = runner.source
+        self.estimator = source if isinstance(source, EstimatedStateSource) else None
         self.mission, self.column, self.robot = mission, column, robot
         self.backend, self.runner = backend, runner
         self.parameters = mission.parameters
@@ -193,6 +202,13 @@ class MissionDriver:
         result.tick_times.append(self.runner.last_tick_time)
         self._ticks += 1
         q = state.q
+        estimator = self.estimator
+        if estimator is not None:  # the contacts it is told; safety judged on the truth
+            self._plan_contacts(estimator)
+            q = self.backend.true_state().q
+            error = math.hypot(q[0] - state.q[0], q[1] - state.q[1])
+            if error > result.max_estimate_error:
+                result.max_estimate_error = error
         if self.walking and self.stack is not None:
             manway_on, rim_on = self.stack.walker.filter.enabled
             manway, rim = self._barriers
@@ -222,6 +238,71 @@ class MissionDriver:
                 f" (bound {p.fall_tilt:g}), base z {q[2]:.3f} m"
             )
             raise FallError(self._fall)
+
+    def _plan_contacts(self, estimator: EstimatedStateSource) -> None:
+        """Tell the estimator what the running behaviour schedules: the entry's contacts
+        during a playback, else the gait's stance on this tray's plate."""
+        plan, playback = estimator.plan, self.playback
+        if playback is not None and playback.status is Status.RUNNING:
+            playback.scheduled_feet(plan.stance)
+            # each foot on the plate nearest to where the entry plans it (the plates'
+            # heights are the column's)
+            pin.framesForwardKinematics(self.robot.model, self._plan_data, playback.q_d)
+            frames = self._plan_data.oMf
+            feet_z = np.array([frames[i].translation[2] for i in self._foot_ids])
+            nearest = np.abs(feet_z[:, None] - self._plate_heights[None, :]).argmin(axis=1)
+            plan.plate_height = self._plate_heights[nearest]
+        elif self.stack is not None:
+            np.copyto(plan.stance, self.stack.walker.stance)
+            plan.plate_height = self.stack.walker.plate_height
+
+    def _anchor(self, tray: int, measured: np.ndarray, now: float) -> np.ndarray:
+        """Re-anchor the estimate on a manway measurement (estimator runs only).
+
+        The manway measured from the believed pose is where the column file has it, moved
+        by the estimate's error; the rigid motion of the plane that maps the measured
+        corners onto the file's is applied to the estimate, and the walk restarts from
+        the corrected state. Returns the corners in the corrected frame (4, 2) [m].
+        """
+        assert self.estimator is not None and self.stack is not None
+        self._record_estimate("before manway fix")
+        expected = self.column.manway_vertices_in_world(tray)
+        yaw, pivot, shift, order = rigid_fit_2d(measured, expected)
+        self.estimator.correct(yaw, pivot, shift)
+        state = self.estimator.restate()
+        self.runner.state = state
+        self.stack.start(state)
+        self._record_estimate("after manway fix")
+        fixed = self.result.estimation[-1]
+        self.runner.event(
+            now,
+            "estimate anchored",
+            tray=tray,
+            yaw=yaw,
+            shift=np.asarray(shift),
+            position_error=fixed["position_error"],
+            yaw_error=fixed["yaw_error"],
+        )
+        c, s = math.cos(yaw), math.sin(yaw)
+        return (measured[order] - pivot) @ np.array([[c, s], [-s, c]]) + pivot + shift
+
+    def _record_estimate(self, label: str) -> None:
+        """The estimate's error against the simulator's truth now (estimator runs only)."""
+        if self.estimator is None or self.runner.state is None:
+            return
+        belief, truth = self.runner.state.q, self.backend.true_state().q
+        self.result.estimation.append(
+            {
+                "label": label,
+                "tray": self.tray,
+                "time": self._now(),
+                "position_error": float(np.hypot(*(belief[:2] - truth[:2]))),
+                "height_error": float(belief[2] - truth[2]),
+                "yaw_error": abs(
+                    math.remainder(yaw_from_xyzw(belief[3:7]) - yaw_from_xyzw(truth[3:7]), math.tau)
+                ),
+            }
+        )
 
     def _run(self, behaviour) -> RunResult:  # noqa: ANN001 - any Behaviour
         result = self.runner.run(behaviour)
@@ -274,6 +355,7 @@ class MissionDriver:
             finally:
                 self.walking = False
                 self._count_footholds(walk)
+        self._record_estimate(label)
         q = result.state.q
         distance = float(np.hypot(*(q[:2] - goal)))
         heading = 0.0 if yaw is None else abs(math.remainder(yaw_from_xyzw(q[3:7]) - yaw, math.tau))
@@ -418,7 +500,10 @@ class MissionDriver:
         truth = column.manway_vertices_in_world(tray)
         gaps = np.linalg.norm(truth[:, None, :] - estimate.vertices_in_world[None, :, :2], axis=2)
         corner_error = float(gaps.min(axis=1).max())
-        self.stack.walker.filter.set_manway_vertices(estimate.vertices_in_world[:, :2])
+        vertices = estimate.vertices_in_world[:, :2]
+        if self.estimator is not None:
+            vertices = self._anchor(tray, vertices, result.state.time)
+        self.stack.walker.filter.set_manway_vertices(vertices)
         self.runner.event(
             result.state.time,
             "manway found",
@@ -505,6 +590,7 @@ class MissionDriver:
             )
         finally:
             self.playback = None
+        self._record_estimate(f"after {outcome.name}")
         self.result.transitions.append(
             {
                 "name": outcome.name,

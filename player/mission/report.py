@@ -28,6 +28,7 @@ import numpy as np  # noqa: E402
 
 from models.column import ColumnGeometry  # noqa: E402
 from models.robot_description import LEG_NAMES  # noqa: E402
+from models.rotations import yaw_from_xyzw  # noqa: E402
 from player.gait import FootstepPlannerConfig  # noqa: E402
 from player.logging import read_log, topics  # noqa: E402
 from player.mission.states import MissionState  # noqa: E402
@@ -97,16 +98,24 @@ def draw_report(log_path: str | Path, column: ColumnGeometry, out_path: str | Pa
         raise ValueError(f"{log_path}: no {topics.STATE} records or no mission state changes")
     t = np.array([r["t"] for r in states])
     base = np.array([r["q"][:2] for r in states])
+    truth = records.get(topics.TRUTH, [])
+    belief_t, belief = t, np.array([r["q"] for r in states])
+    if truth:  # an estimator run: the robot is judged where it truly was
+        t = np.array([r["t"] for r in truth])
+        base = np.array([r["q"][:2] for r in truth])
     spans = _spans(events, float(t[-1]))
     lifted = _lifted(events, spans)
     trays = sorted({tray for *_, tray in spans}, key=[tray for *_, tray in spans].index)
     landed = records.get(topics.LANDED, [])
     buffer_width = FootstepPlannerConfig().manway_buffer
 
+    rows = len(trays) + (1 if truth else 0)
     figure, axes = plt.subplots(
-        len(trays), 2, figsize=(13, 5.2 * len(trays)), squeeze=False,
+        rows, 2, figsize=(13, 5.2 * rows), squeeze=False,
         gridspec_kw={"width_ratios": [1, 1.4]},
     )  # fmt: skip
+    if truth:
+        _draw_estimate_errors(axes[-1], belief_t, belief, truth, spans)
     angle = np.linspace(0, 2 * math.pi, 200)
     center = np.asarray(column.center)
     for row, tray_index in enumerate(trays):
@@ -177,6 +186,45 @@ def draw_report(log_path: str | Path, column: ColumnGeometry, out_path: str | Pa
     figure.savefig(out_path, dpi=90)
     plt.close(figure)
     return out_path
+
+
+def _draw_estimate_errors(
+    axes: np.ndarray, belief_t: np.ndarray, belief: np.ndarray, truth: list[dict], spans: list
+) -> None:
+    """The estimate against the simulator's truth over the whole run (estimator runs)."""
+    left, right = axes
+    true_t = np.array([r["t"] for r in truth])
+    true_q = np.array([r["q"] for r in truth])
+    index = np.clip(np.searchsorted(belief_t, true_t), 0, len(belief_t) - 1)
+    q = belief[index]
+    position = 100 * np.hypot(q[:, 0] - true_q[:, 0], q[:, 1] - true_q[:, 1])  # [cm]
+    yaw = np.degrees(
+        np.abs(
+            np.remainder(
+                np.array(
+                    [
+                        yaw_from_xyzw(a[3:7]) - yaw_from_xyzw(b[3:7])
+                        for a, b in zip(q, true_q, strict=True)
+                    ]
+                )
+                + math.pi,
+                2 * math.pi,
+            )
+            - math.pi
+        )
+    )
+    for axis, values, label, target in (
+        (left, position, "horizontal position error [cm]", 2.0),
+        (right, yaw, "yaw error [deg]", 1.0),
+    ):
+        for a, b, state, _tray in spans:
+            axis.axvspan(a, b, color=COLOURS.get(state, "0.5"), alpha=0.12, lw=0)
+        axis.plot(true_t, values, "k-", lw=0.8)
+        axis.axhline(target, color="r", lw=0.8, ls="--", label=f"target {target:g}")
+        axis.set_xlabel("t [s]")
+        axis.set_ylabel(label)
+        axis.set_title(f"state estimate vs the simulator's truth: {label.split(' [')[0]}")
+        axis.legend(fontsize=7)
 
 
 def replay_html(log_path: str | Path, column: ColumnGeometry, frames: int = REPLAY_FRAMES) -> str:

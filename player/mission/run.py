@@ -18,6 +18,7 @@ from models.column import ColumnGeometry
 from models.robot_model import RobotModel
 from models.rotations import yaw_from_xyzw
 from player.backends import MujocoBackend, MujocoBackendConfig
+from player.estimation import EstimatedStateSource, StartPose
 from player.logging import McapLogger
 from player.messages import MotorCommand, RobotState
 from player.mission.detection_pipeline import WorkerDetection
@@ -83,8 +84,14 @@ def play_mission(
     view: bool = False,
     push: Push | None = None,
     on_progress: Callable[[str], None] | None = None,
+    estimator: bool = False,
 ) -> MissionOutcome:
     """Play ``mission`` in ``column`` (MuJoCo) and write the run folder ``out``.
+
+    With ``estimator`` the backend withholds the ground truth and adds the IMU's noise
+    (``MujocoBackendConfig.measured_only``), and the player runs on
+    :class:`~player.estimation.EstimatedStateSource`, started at the mission's start pose;
+    the safety figures are still judged on the simulator's truth.
 
     Raises:
         library.LibraryError, HeadingError, ValueError: an entry is missing, corrupt,
@@ -94,17 +101,17 @@ def play_mission(
     robot = RobotModel()
     first = mission.inspections[0].tray
     x, y, yaw = mission.start_pose or column.robot_start
-    config = MujocoBackendConfig(camera_seed=seed)
+    config = MujocoBackendConfig(camera_seed=seed, measured_only=estimator, imu_seed=seed)
+    plate = column.trays[first].height
+    source = EstimatedStateSource(robot, StartPose(x, y, yaw, plate)) if estimator else None
     say = on_progress or (lambda _line: None)
     with (
         MujocoBackend(column, robot, config) as backend,
         McapLogger(out / "mission.mcap") as log,
         WorkerDetection() as detection,
     ):
-        runner = Runner(backend, robot, log=log)
-        q0 = robot.standing_configuration(
-            x=x, y=y, yaw=yaw, ground_height=column.trays[first].height
-        )
+        runner = Runner(backend, robot, source, log=log)
+        q0 = robot.standing_configuration(x=x, y=y, yaw=yaw, ground_height=plate)
         runner.adopt(backend.set_state(q0, np.zeros(robot.nv)))
         driver = MissionDriver(
             mission,

@@ -72,6 +72,9 @@ def summary(result: MissionResult, seed: int, mission_file: str, column_file: st
         "column": column_file,
         "code_version": code_version(),
         "library_entries": result.entries,
+        # on the estimator only: its errors against the simulator's truth
+        "estimation": result.estimation or None,
+        "max_estimate_error": result.max_estimate_error if result.estimation else None,
     }
     return _json_safe(data)  # type: ignore[return-value]
 
