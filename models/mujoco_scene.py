@@ -11,6 +11,7 @@ its linear velocity is in the world frame; see :mod:`models.state_conversion`.
 
 from __future__ import annotations
 
+import functools
 import math
 import xml.etree.ElementTree as ET
 
@@ -78,6 +79,13 @@ def _rpy_to_quat_wxyz(rpy: tuple[float, float, float]) -> np.ndarray:
     return quat
 
 
+@functools.cache
+def _robot() -> RobotModel:
+    """The robot model, read here only (names, limits, a standing pose): built once, as
+    loading its meshes takes about a second."""
+    return RobotModel()
+
+
 def robot_spec() -> mujoco.MjSpec:
     """The robot alone as an ``MjSpec``: free root joint, motors, rotor inertias, sites."""
     spec = mujoco.MjSpec.from_string(_robot_urdf_for_mujoco())
@@ -85,7 +93,7 @@ def robot_spec() -> mujoco.MjSpec:
     trunk = spec.body(rd.BASE_FRAME)
     trunk.add_freejoint(name=ROOT_JOINT)
     armature = rd.armature_by_joint()
-    robot = RobotModel()
+    robot = _robot()
     for name in robot.joint_names:
         joint = spec.joint(name)
         joint.armature = armature[name]
@@ -274,7 +282,7 @@ def scene_spec(column: ColumnGeometry) -> mujoco.MjSpec:
     spec.visual.global_.offwidth = 640
     spec.visual.global_.offheight = 576
     add_column(spec, column)
-    robot = RobotModel()
+    robot = _robot()
     conversion = StateConversion.from_mujoco(robot, spec.compile(), ROOT_JOINT)
     x, y, yaw = column.robot_start
     q = robot.standing_configuration(

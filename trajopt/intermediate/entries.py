@@ -230,9 +230,26 @@ def _put_wheel_down(
 
 
 def _lift_wheel(builder: MotionBuilder) -> None:
-    point = limb_points(builder.robot, builder.q)[0]
-    builder.move_wheel(point + [0.0, 0.0, VERTICAL_TOUCH], False, duration=VERTICAL_TOUCH_TIME)
-    builder.move_wheel(point + _wheel_off(builder, point), False)
+    """The wheel straight up off its plate point in the posture it stands in, then up and
+    away (:func:`_wheel_off`) while the arm goes to the fork-down posture there.
+
+    The wheel may have been put down by a transition, in a posture the fork-down IK would
+    not choose: asked at the first sample of the lift, that IK jumped to its own posture
+    in one sample (``post_down``: the lead screw 0.039 -> 0 m in 20 ms, 20 times its
+    0.1 m/s limit). So the first centimetre keeps the posture, and the posture then goes
+    min-jerk to the fork-down one along the second line, at a rate-bounded duration."""
+    robot = builder.robot
+    arm = limb_q_indices(robot, "wheel")
+    point = limb_points(robot, builder.q)[0]
+    builder.move_wheel(
+        point + [0.0, 0.0, VERTICAL_TOUCH],
+        False,
+        posture=builder.q[arm].copy(),
+        duration=VERTICAL_TOUCH_TIME,
+    )
+    above = point + _wheel_off(builder, point)
+    fork_down = place_limb(robot, builder.q, "wheel", above, what=builder.name + " (lift-off)")
+    builder.move_wheel(above, False, posture_to=fork_down[arm])
 
 
 def _rest_point(

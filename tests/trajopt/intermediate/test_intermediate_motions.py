@@ -67,6 +67,19 @@ def test_the_com_stays_inside_the_support_at_every_sample(robot, motions, name):
 
 
 @pytest.mark.parametrize("name", NAMES)
+def test_every_joint_moves_within_ninety_percent_of_its_velocity_limit(robot, motions, name):
+    """The lead screw's 0.1 m/s binds: lifted from the transition's posture, the wheel's
+    fork-down IK used to jump it 0.039 -> 0 m in one 20 ms sample."""
+    from trajopt.intermediate.motion_builder import RATE_FRACTION
+
+    q = motions[name].q
+    rate = np.array([pin.difference(robot.model, a, b) for a, b in zip(q[:-1], q[1:], strict=True)])
+    rate /= 0.02
+    worst = np.abs(rate[:, 6:]).max(axis=0) / robot.model.velocityLimit[6:]
+    assert worst.max() <= RATE_FRACTION + 1e-9, robot.joint_names[int(np.argmax(worst))]
+
+
+@pytest.mark.parametrize("name", NAMES)
 def test_every_ball_clears_the_plates(robot, scene, motions, name):
     motion = motions[name]
     assert motion_clearance(robot, scene, motion.q, motion.grounded, 0.01, name=name) >= 0.0
