@@ -38,11 +38,19 @@ def _mission(args: argparse.Namespace) -> int:
     from player.mission.run import Push, play_mission
     from player.verification.heading import HeadingError
 
-    if args.backend != "sim":
+    if args.backend == "a1":
+        from player.backends.a1 import A1_ADDRESS, check_robot_address
+
+        try:
+            check_robot_address(args.robot_address or A1_ADDRESS)
+        except ValueError as error:
+            raise InputError(f"--robot-address: {error}") from None
         raise InputError(
-            f"--backend {args.backend}: only 'sim' (MuJoCo) is available; the robot backend "
-            "is issue 18"
+            "--backend a1: the A1 backend (player/backends/a1.py, tested against `python -m "
+            "player emulate`) is not wired into the mission yet, which needs a simulator"
         )
+    if args.backend != "sim":
+        raise InputError(f"--backend {args.backend}: 'sim' (MuJoCo) or 'a1' (the robot, UDP)")
     try:
         push = Push.parse(args.push) if args.push else None
         mission = load_mission(args.mission)
@@ -276,7 +284,10 @@ def _parser() -> argparse.ArgumentParser:
     )
     mission.add_argument("--mission", default=str(DEFAULT_MISSION_FILE), help="mission TOML file")
     mission.add_argument("--column", default=None, help="column TOML file (default: the mission's)")
-    mission.add_argument("--backend", default="sim", help="sim (MuJoCo)")
+    mission.add_argument("--backend", default="sim", help="sim (MuJoCo) or a1 (UDP)")
+    mission.add_argument(
+        "--robot-address", default=None, help="the A1's address (--backend a1; loopback: emulate)"
+    )
     mission.add_argument("--out", default=None, help="run folder (default: runs/<timestamp>)")
     mission.add_argument("--seed", type=int, default=0, help="seed of every random draw")
     mission.add_argument("--view", action="store_true", help="stream the mission to Meshcat")
@@ -321,6 +332,9 @@ def _parser() -> argparse.ArgumentParser:
     report = commands.add_parser("report", help="draw a run's report (report.png, report.html)")
     report.add_argument("dir", help="run folder written by `mission`")
     report.add_argument("--column", default=None, help="column TOML file (default: the run's)")
+    from player.backends.a1_emulator import add_arguments
+
+    add_arguments(commands.add_parser("emulate", help="the A1 on loopback UDP, MuJoCo behind"))
     return parser
 
 
@@ -336,6 +350,13 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         if args.command == "report":
             return _report(args.dir, args.column)
+        if args.command == "emulate":
+            from player.backends.a1_emulator import run_from_cli
+
+            try:
+                return run_from_cli(args, lambda line: print(line, flush=True))
+            except (ValueError, OSError) as error:
+                raise InputError(f"emulate: {error}") from None
         column = load_column(args.column)
         if getattr(args, "library", "") is None:
             args.library = str(directory_for(column))

@@ -139,6 +139,8 @@ class EstimatedStateSource(StateSource):
         self._time = 0.0
         self._dt = 0.0
         self._measurement: Measurement | None = None
+        self._last_state: RobotState | None = None
+        self.repeats = 0  # measurements that repeated the last one's time (no new reading)
         self.tilt_time_constant = tilt_time_constant
         self.imu_tilt_time_constant = imu_tilt_time_constant
         self._roll = self._pitch = 0.0  # [rad] the estimate's base roll and pitch (ZYX)
@@ -164,14 +166,21 @@ class EstimatedStateSource(StateSource):
     def update(self, measurement: Measurement) -> RobotState:
         """The estimate at ``measurement.time``.
 
+        A measurement of the same time as the last one is no new reading (a robot link
+        repeats its last state when a packet is missing; the safety layer counts those):
+        the last state is returned again, and ``repeats`` counts it.
+
         Raises:
-            EstimatorError: a reading is unusable, the period is not positive, or the
-                estimate diverged (the message names it).
+            EstimatorError: a reading is unusable, time went backwards, or the estimate
+                diverged (the message names it).
         """
         dt = measurement.time - self._time
+        if dt == 0.0 and self._last_state is not None:
+            self.repeats += 1
+            return self._last_state
         if not dt > 0.0:
             raise EstimatorError(
-                f"measurement time {measurement.time} s is not after the last one {self._time} s"
+                f"measurement time {measurement.time} s is before the last one {self._time} s"
             )
         self._time, self._dt = measurement.time, dt
         self._measurement = measurement
@@ -347,6 +356,11 @@ class EstimatedStateSource(StateSource):
         return math.atan2(ny / norm, nz / norm), math.asin(max(-1.0, min(1.0, -nx / norm)))
 
     def _state(self, measurement: Measurement, rotation: np.ndarray) -> RobotState:
+        state = self._make_state(measurement, rotation)
+        self._last_state = state
+        return state
+
+    def _make_state(self, measurement: Measurement, rotation: np.ndarray) -> RobotState:
         robot = self.robot
         q = np.zeros(robot.nq)
         v = np.zeros(robot.nv)

@@ -94,12 +94,14 @@ def test_a_fix_moves_the_estimate_rigidly_and_learns_the_heading_drift(robot):
     assert source.heading_rate == pytest.approx(0.009 / 90.0, rel=1e-6)
 
 
-def test_a_period_that_does_not_advance_is_an_estimator_fault(robot):
+def test_a_repeated_reading_is_no_new_data_and_time_going_back_is_a_fault(robot):
     q = robot.standing_configuration(ground_height=PLATE)
     source = EstimatedStateSource(robot, StartPose(0.0, 0.0, 0.0, PLATE))
     source.reset(_measurement(robot, q, 1.0))
-    with pytest.raises(EstimatorError, match="not after"):
-        source.update(_measurement(robot, q, 1.0))
+    state = source.update(_measurement(robot, q, 1.001))
+    assert source.update(_measurement(robot, q, 1.001)) is state and source.repeats == 1
+    with pytest.raises(EstimatorError, match="before the last one"):
+        source.update(_measurement(robot, q, 0.5))
 
 
 def test_rigid_fit_recovers_a_turned_and_shifted_rectangle_in_any_corner_order():
