@@ -8,6 +8,7 @@ run folder. A disturbance (``push``) can be injected to test the halt path.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,6 +19,8 @@ from models.column import ColumnGeometry
 from models.robot_model import RobotModel
 from models.rotations import yaw_from_xyzw
 from player.backends import MujocoBackend, MujocoBackendConfig
+from player.backends.safety_layer import SafetyLayer
+from player.backends.safety_limits import SafetyLimits
 from player.estimation import EstimatedStateSource, StartPose
 from player.logging import McapLogger
 from player.messages import MotorCommand, RobotState
@@ -110,9 +113,17 @@ def play_mission(
         McapLogger(out / "mission.mcap") as log,
         WorkerDetection() as detection,
     ):
-        runner = Runner(backend, robot, source, log=log)
+        # Every command passes the safety layer, as on the robot (its watchdog off: a
+        # simulation keeps no wall-clock deadline); the driver reads the simulator itself.
+        runner: Runner
+
+        def report(time: float, text: str, /, **fields: object) -> None:
+            runner.event(time, text, **fields)
+
+        layer = SafetyLayer(backend, robot, SafetyLimits(deadline=math.inf), on_event=report)
+        runner = Runner(layer, robot, source, log=log)
         q0 = robot.standing_configuration(x=x, y=y, yaw=yaw, ground_height=plate)
-        runner.adopt(backend.set_state(q0, np.zeros(robot.nv)))
+        runner.adopt(layer.set_state(q0, np.zeros(robot.nv)))
         driver = MissionDriver(
             mission,
             column,
@@ -141,6 +152,12 @@ def play_mission(
         detection.wait_ready()
         result = driver.run()
     data = summary(result, seed, mission.source, column.source)
+    data["safety_layer"] = {  # what the layer between the player and the motors did
+        "clamps": dict(layer.clamp_counts),
+        "power_limited_ticks": layer.power_limited_ticks,
+        "faults": {kind: n for kind, n in layer.faults.items() if n},
+        "damping_latched": layer.damping_latched,
+    }
     write_summary(data, out / "summary.json")
     try:
         from player.mission.report import write_report

@@ -52,6 +52,17 @@ def test_every_transition_played_and_passed_its_verify_criteria(run: Run) -> Non
     assert len(entries) == 6 and all(e["verified"] and len(e["file_hash"]) == 64 for e in entries)
 
 
+def test_every_command_passed_the_safety_layer_without_a_fault(run: Run) -> None:
+    """The layer between the player and the motors (as on the robot) ran the whole mission:
+    no fault latched damping, no command was power-limited, and no rate was clamped in the
+    intermediate motions (the transitions sit on the lead screw's rate limit, within
+    IPOPT's 1e-7 tolerance, so a clamp there is counted but changes nothing)."""
+    layer = run.summary["safety_layer"]
+    assert layer["faults"] == {} and not layer["damping_latched"], layer
+    assert layer["power_limited_ticks"] == 0
+    assert layer["clamps"]["tau"] == 0 and layer["clamps"]["kp"] == 0, layer
+
+
 def test_every_waypoint_is_reached(run: Run) -> None:
     waypoints = run.summary["waypoints"]
     inspection = [w for w in waypoints if w["name"].startswith("waypoint")]
