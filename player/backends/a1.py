@@ -35,6 +35,7 @@ streaming at 1 kHz paces it; the lockstep emulator answers at once).
 
 from __future__ import annotations
 
+import contextlib
 import ipaddress
 import math
 import select
@@ -260,13 +261,9 @@ class A1Backend(Backend):
                 "A1Backend.step before reset: no valid LowState yet, so nothing is sent"
             )
         self._check(command)
-        for target, row in zip(self._cmd_fields, self._legs, strict=True):
-            target[_LEG_SLOTS] = row  # model order -> SDK slots
         # What came since the last step: read first, so the socket has room for the reply.
         early = self._drain()
-        self.arm.send(*self._arm_fields)
-        self._socket.sendto(encode_low_cmd(self._cmd), self.robot_address)
-        self.link.sent += 1
+        self._send()
         state = self._receive(self.config.receive_timeout, early)
         if state is None:
             self.link.timeouts += 1
@@ -287,9 +284,23 @@ class A1Backend(Backend):
         """Pure damping for one period: kp 0, dq 0, tau 0, kd ``config.damping``."""
         return self.step(self._damping)
 
+    def _send(self) -> None:
+        """Send the checked command's buffers: the legs over UDP, the arm over its bus."""
+        for target, row in zip(self._cmd_fields, self._legs, strict=True):
+            target[_LEG_SLOTS] = row  # model order -> SDK slots
+        self.arm.send(*self._arm_fields)
+        self._socket.sendto(encode_low_cmd(self._cmd), self.robot_address)
+        self.link.sent += 1
+
     def close(self) -> None:
-        """Close the socket and the arm's bus."""
+        """Leave the motors damped (one damping command, if the robot was ever heard; sent,
+        not waited for), then close the socket and the arm's bus: what the drivers do when
+        packets stop is not documented, so the last command they get must be a safe one."""
         if not self._closed:
+            if self._last is not None:  # sent, not waited for: the link may be gone
+                with contextlib.suppress(BackendError, OSError):
+                    self._check(self._damping)
+                    self._send()
             self._closed = True
             self._socket.close()
             self.arm.close()

@@ -176,6 +176,23 @@ def test_nothing_is_sent_before_the_first_valid_state(link, robot):
     assert backend.link.sent == 1 and arm.sent == 1
 
 
+def test_closing_sends_damping_last_and_nothing_if_the_robot_was_never_heard(link, robot):
+    backend, fake, _ = link
+    backend.close()  # never reset: nothing may be sent
+    assert fake.received() == []
+
+
+def test_the_last_command_before_closing_is_pure_damping(link, robot):
+    backend, fake, _ = link
+    started(link)
+    fake.send(encode_low_state(low_state(6 * PERIOD)))
+    backend.close()
+    (packet,) = fake.received()
+    last = decode_low_cmd(packet)
+    assert np.all(last.kp == 0.0) and np.all(last.tau == 0.0) and np.all(last.dq == 0.0)
+    assert np.all(last.kd[LEGS] > 0.0)
+
+
 def test_a_bad_command_is_refused_and_nothing_sent(link, robot):
     backend, fake, _ = link
     started(link)
