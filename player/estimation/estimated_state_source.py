@@ -51,6 +51,8 @@ from player.messages import Measurement, RobotState
 
 _LEG_JOINTS = ("hip", "thigh", "calf")
 TILT_TIME_CONSTANT = 0.02  # [s] of the correction of roll and pitch by the feet
+GYRO_BIAS_TIME_CONSTANT = 20.0  # [s] of the gyro bias learnt from the stance feet
+GYRO_BIAS_PERIOD = 0.01  # [s] between two of its updates
 MIN_RATE_INTERVAL = 60.0  # [s] between two manway fixes that learn the heading drift rate
 IMU_TILT_TIME_CONSTANT = 5.0  # [s] of their correction by the IMU's filter, else
 
@@ -140,6 +142,12 @@ class EstimatedStateSource(StateSource):
         self._dt = 0.0
         self._measurement: Measurement | None = None
         self._last_state: RobotState | None = None
+        self.gyro_bias = np.zeros(3)  # [rad/s] the gyro's bias, learnt from the feet
+        self.gyro_bias_time_constant = GYRO_BIAS_TIME_CONSTANT
+        self._gyro = np.zeros(3)  # [rad/s] the gyro's reading less its bias, base frame
+        self._bias_time = 0.0  # [s] since the bias was last learnt
+        self._rigid = np.zeros((12, 6))  # the feet's rigid-motion equations (below)
+        self._rigid_rhs = np.zeros(12)
         self.repeats = 0  # measurements that repeated the last one's time (no new reading)
         self.tilt_time_constant = tilt_time_constant
         self.imu_tilt_time_constant = imu_tilt_time_constant
@@ -152,6 +160,7 @@ class EstimatedStateSource(StateSource):
         imu_yaw = _yaw(measurement.imu.orientation)
         self.heading_correction = math.remainder(start.yaw - imu_yaw, math.tau)
         self._dt = -1.0  # start the tilt from the IMU, or at once from the feet
+        np.subtract(measurement.imu.angular_velocity, self.gyro_bias, out=self._gyro)
         rotation = self._legs_and_rotation(measurement)
         feet_in_world_rel = self._feet_b @ rotation.T  # (4, 3) feet minus base, world axes
         foot_z = start.plate_height + self.filter.config.foot_radius
@@ -184,21 +193,23 @@ class EstimatedStateSource(StateSource):
             )
         self._time, self._dt = measurement.time, dt
         self._measurement = measurement
+        np.subtract(measurement.imu.angular_velocity, self.gyro_bias, out=self._gyro)
         rotation = self._legs_and_rotation(measurement)
         plan = self.plan
         np.copyto(self._contact, plan.stance)
-        self._roll_feet(rotation, measurement.imu.angular_velocity, dt)
+        self._roll_feet(rotation, self._gyro, dt)
         self.filter.update(
             dt,
             rotation,
             measurement.imu.linear_acceleration,
-            measurement.imu.angular_velocity,
+            self._gyro,
             self._feet_point_b,
             self._feet_point_v,
             self._contact,
             plan.plate_height,
             measurement.foot_force,
         )
+        self._learn_gyro_bias(measurement, dt)
         return self._state(measurement, rotation)
 
     # -------------------------------------------------------------------- anchoring
@@ -269,7 +280,7 @@ class EstimatedStateSource(StateSource):
             roll, pitch = imu_roll, imu_pitch
         else:  # the gyro's Euler rates (ZYX)
             roll, pitch = self._roll, self._pitch
-            wx, wy, wz = measurement.imu.angular_velocity.tolist()
+            wx, wy, wz = self._gyro.tolist()
             sin_r, cos_r = math.sin(roll), math.cos(roll)
             roll += dt * (wx + math.tan(pitch) * (sin_r * wy + cos_r * wz))
             pitch += dt * (cos_r * wy - sin_r * wz)
@@ -327,6 +338,41 @@ class EstimatedStateSource(StateSource):
         self._feet_point_b[:] = points
         self._feet_point_v[:] = velocities
 
+    def _learn_gyro_bias(self, measurement: Measurement, dt: float) -> None:
+        """Learn the gyro's bias from the base's rate that the stance feet imply.
+
+        Three or four pressing stance feet, each a point fixed in the world (after the
+        rolling correction), give the base's velocity and angular velocity in the base
+        frame by least squares, :math:`v_b + \\omega \\times p_i + u_i = 0` (:math:`p_i`,
+        :math:`u_i` the fixed point and its velocity relative to the base); the gyro's
+        reading minus that :math:`\\omega` is its bias, low-passed with
+        ``gyro_bias_time_constant``. Untreated, a bias of 0.1 deg/s makes the feet's
+        velocity measurement, :math:`-R(\\omega \\times p_i + u_i)`, err by half a mm/s
+        (0.3 m under the base), which the filter integrates: 5 cm over a tray's walk.
+        """
+        self._bias_time += dt
+        if self._bias_time < GYRO_BIAS_PERIOD:
+            return
+        elapsed, self._bias_time = self._bias_time, 0.0
+        pressing = self.plan.stance & (measurement.foot_force >= self.filter.config.min_foot_force)
+        feet = np.flatnonzero(pressing)
+        if feet.size < 3:
+            return
+        A, b = self._rigid, self._rigid_rhs
+        A.fill(0.0)
+        for row, i in enumerate(feet.tolist()):
+            x, y, z = self._feet_point_b[i].tolist()
+            r = 3 * row
+            A[r : r + 3, 0:3] = np.eye(3)
+            # omega x p = -[p]x omega
+            A[r : r + 3, 3:6] = ((0.0, z, -y), (-z, 0.0, x), (y, -x, 0.0))
+            b[r : r + 3] = -self._feet_point_v[i]
+        n = 3 * feet.size
+        solution = np.linalg.lstsq(A[:n], b[:n], rcond=None)[0]
+        step = min(elapsed / self.gyro_bias_time_constant, 1.0)
+        observed = measurement.imu.angular_velocity - solution[3:6]  # this instant's bias
+        self.gyro_bias += step * (observed - self.gyro_bias)
+
     def _kinematic_tilt(self, foot_force: np.ndarray) -> tuple[float, float] | None:
         """Roll and pitch [rad] of the base over the plate under three or four pressing
         stance feet (the plate is level), or None when fewer press on one known plate."""
@@ -368,7 +414,7 @@ class EstimatedStateSource(StateSource):
         q[3:7] = pin.Quaternion(rotation).coeffs()
         q[self._act_q] = measurement.joint_position
         v[:3] = rotation.T @ self.filter.velocity_base_in_world
-        v[3:6] = measurement.imu.angular_velocity
+        v[3:6] = self._gyro
         v[self._act_v] = measurement.joint_velocity
         return RobotState(time=measurement.time, q=q, v=v)
 

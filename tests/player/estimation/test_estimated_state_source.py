@@ -119,3 +119,16 @@ def test_rigid_fit_recovers_a_turned_and_shifted_rectangle_in_any_corner_order()
     np.testing.assert_allclose(mapped, expected, atol=5e-4)
     with pytest.raises(EstimatorError, match="do not pair"):
         rigid_fit_2d(measured + 0.5, expected)
+
+
+def test_the_gyro_bias_is_learnt_from_the_standing_feet(robot):
+    """A gyro reading 0.1 deg/s per axis on a still robot: the feet say the base does not
+    turn, so within a minute (time constant 20 s) the bias is known to 5 %."""
+    q = robot.standing_configuration(ground_height=PLATE)
+    bias = np.full(3, math.radians(0.1))
+    source = EstimatedStateSource(robot, StartPose(0.0, 0.0, 0.0, PLATE))
+    source.reset(_measurement(robot, q, 0.0, gyro=bias))
+    for k in range(1, 60_001, 10):
+        state = source.update(_measurement(robot, q, k * DT, gyro=bias))
+    np.testing.assert_allclose(source.gyro_bias, bias, rtol=0.05)
+    np.testing.assert_allclose(state.v[3:6], 0.0, atol=0.05 * bias[0])

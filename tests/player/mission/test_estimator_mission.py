@@ -66,10 +66,10 @@ def test_the_manway_fix_leaves_the_ready_spot_within_1_cm_and_1_deg(run):
 
 def test_the_transition_drifts_by_centimetres_and_the_new_trays_fix_resets_it(run):
     """The chain (pre-motion, *down*, post-motion) runs on the estimate; it drifts there
-    (measured: 1.4, 2.0, 2.6 cm after each), and tray 1's manway fix takes the estimate
-    back under 1 cm."""
+    (measured: 3.3, 4.5, 4.9 mm after each; 1.4, 2.0, 2.6 cm before the gyro's bias was
+    learnt from the feet), and tray 1's manway fix takes the estimate back under 1 cm."""
     chain = [_errors(run, f"after {name}")[0] for name in ("pre_down", "down", "post_down")]
-    assert all(e["position_error"] < 0.04 and e["yaw_error"] < math.radians(1.0) for e in chain)
+    assert all(e["position_error"] < 0.02 and e["yaw_error"] < math.radians(1.0) for e in chain)
     fixed = [e for e in _errors(run, "after manway fix") if e["tray"] == 1]
     assert fixed and fixed[0]["position_error"] < 0.01, run.summary["estimation"]
 
