@@ -28,7 +28,14 @@ class InputError(Exception):
 
 
 def _mission(args: argparse.Namespace) -> int:
+    import signal
+
     import library
+
+    # The operator's Ctrl-C must stop the robot (damped, the record kept) even when the
+    # mission was started from a shell or a process that ignores SIGINT (a background job
+    # inherits SIG_IGN, and Python then keeps it).
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     from player.mission.mission_file import (
         MissionConfigError,
         check_mission_in_column,

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import sys
 from dataclasses import dataclass
@@ -55,15 +56,21 @@ def run_mission(folder: Path, *args: str, timeout: float = 1800) -> Run:
     return Run(done.returncode, done.stdout, done.stderr, folder)
 
 
-def start_mission_and_wait_for(folder: Path, text: str, *args: str) -> subprocess.Popen:
+def start_mission_and_wait_for(
+    folder: Path, text: str, *args: str, sigint_ignored: bool = False
+) -> subprocess.Popen:
     """``python -m player mission --out folder *args`` started, once it has printed a line
-    holding ``text`` (e.g. the search's state change); the caller stops it."""
+    holding ``text`` (e.g. the search's state change); the caller stops it.
+    ``sigint_ignored``: start it as a background job is started, SIGINT ignored."""
     child = subprocess.Popen(
         [sys.executable, "-m", "player", "mission", "--out", str(folder), *args],
         stdout=subprocess.PIPE,
         text=True,
         cwd=ROOT,
         env=environment(),
+        preexec_fn=(lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+        if sigint_ignored
+        else None,
     )
     assert child.stdout is not None
     for line in child.stdout:

@@ -9,7 +9,7 @@ import pytest
 from player.logging import topics
 from tests.player.mission.mission_runs import run_mission, write_mission
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.longest]  # a 5-minute episode: scheduled first
 
 ROUTE = """
 direction = "down"

@@ -149,7 +149,10 @@ def test_a_column_the_library_was_not_made_for_is_refused_by_field(tmp_path: Pat
 def test_an_operator_interrupt_damps_the_robot_and_keeps_the_record(tmp_path: Path) -> None:
     mission = write_mission(tmp_path / "short.toml", SHORT)
     folder = tmp_path / "stopped"
-    child = start_mission_and_wait_for(folder, "searching -> ", "--mission", str(mission))
+    # started as a background job is (SIGINT ignored): Ctrl-C must work all the same
+    child = start_mission_and_wait_for(
+        folder, "searching -> ", "--mission", str(mission), sigint_ignored=True
+    )
     try:
         time.sleep(2.0)
         child.send_signal(signal.SIGINT)
