@@ -42,6 +42,7 @@ import pinocchio as pin
 
 from models import robot_description as rd
 from models.robot_model import RobotModel
+from models.rotations import yaw_from_xyzw
 from player.backends.state_source import StateSource
 from player.control.leg_kinematics import LegKinematics
 from player.estimation.estimator_config import EstimatorConfig
@@ -157,7 +158,7 @@ class EstimatedStateSource(StateSource):
     def reset(self, measurement: Measurement) -> RobotState:
         """Start at the start pose: heading from ``start.yaw``, height from the legs."""
         start = self.start
-        imu_yaw = _yaw(measurement.imu.orientation)
+        imu_yaw = yaw_from_xyzw(measurement.imu.orientation)
         self.heading_correction = math.remainder(start.yaw - imu_yaw, math.tau)
         self._dt = -1.0  # start the tilt from the IMU, or at once from the feet
         np.subtract(measurement.imu.angular_velocity, self.gyro_bias, out=self._gyro)
@@ -417,8 +418,3 @@ class EstimatedStateSource(StateSource):
         v[3:6] = self._gyro
         v[self._act_v] = measurement.joint_velocity
         return RobotState(time=measurement.time, q=q, v=v)
-
-
-def _yaw(quaternion_xyzw: np.ndarray) -> float:
-    x, y, z, w = quaternion_xyzw.tolist()
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
