@@ -29,6 +29,9 @@ class RobotState:
     v: np.ndarray
 
 
+MOTOR_COMMAND_FIELDS = ("q", "dq", "kp", "kd", "tau")  # MotorCommand's fields, in order
+
+
 @dataclass(frozen=True, slots=True)
 class MotorCommand:
     """One period's command for every motor, as the A1's motor drivers take it.
@@ -122,6 +125,9 @@ class Measurement:
         imu: the trunk IMU.
         foot_force: (4,) [N] foot contact sensors, FL, FR, RL, RR.
         true_state: the simulator's exact state (simulation only; ``None`` on a robot).
+        operator_stop: the operator holds the robot's emergency stop (the A1 remote's
+            :data:`~player.backends.a1_remote.EMERGENCY_STOP_BUTTONS`): the safety layer
+            latches damping.
     """
 
     time: float
@@ -131,6 +137,7 @@ class Measurement:
     imu: ImuReading
     foot_force: np.ndarray
     true_state: RobotState | None = None
+    operator_stop: bool = False
 
 
 @dataclass(frozen=True, slots=True)

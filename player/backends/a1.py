@@ -62,10 +62,11 @@ from player.backends.a1_codec import (
     decode_low_state,
     encode_low_cmd,
 )
+from player.backends.a1_remote import EMERGENCY_STOP_BUTTONS, button_mask, buttons_held
 from player.backends.arm_bus import N_ARM_JOINTS, ArmBus, ArmReading
-from player.backends.base import DAMPING, Backend, check_finite
+from player.backends.base import DAMPING, Backend, check_command_shape, check_finite
 from player.exceptions import BackendError
-from player.messages import ImuReading, Measurement, MotorCommand
+from player.messages import MOTOR_COMMAND_FIELDS, ImuReading, Measurement, MotorCommand
 
 TICK_PERIOD = 1e-6  # [s] per count of LowState.tick: comm.h says "(unit: us)"; unconfirmed
 TICK_WRAP = 1 << 32  # the tick is a u32: it wraps every 4295 s at 1 us
@@ -80,7 +81,6 @@ _FOOT_SDK = np.array([SDK_LEG_INDEX[leg] for leg in _MODEL_LEGS])  # model foot 
 _LEG_SLOTS = np.array(MODEL_LEG_TO_SDK_MOTOR)  # an index array: faster than a list
 _XYZW = np.array([1, 2, 3, 0])  # of a w, x, y, z quaternion
 _FLOAT32_MAX = float(np.finfo(np.float32).max)  # a larger value would go out as inf
-_FIELDS = ("q", "dq", "kp", "kd", "tau")
 
 
 def check_robot_address(address: str) -> str:
@@ -119,6 +119,9 @@ class A1BackendConfig:
         damping: [N m s / rad or N s / m] the kd of ``damp``.
         tick_period: [s] per count of the robot's ``tick``.
         foot_force_scale: [N] per raw foot force count.
+        emergency_stop_buttons: the remote's buttons that, held together, are the
+            emergency stop (``Measurement.operator_stop``; names of
+            :data:`~player.backends.a1_remote.BUTTONS`).
     """
 
     robot_address: str = UDP_ROBOT_IP
@@ -130,9 +133,13 @@ class A1BackendConfig:
     damping: float = DAMPING
     tick_period: float = TICK_PERIOD
     foot_force_scale: float = FOOT_FORCE_SCALE
+    emergency_stop_buttons: tuple[str, ...] = EMERGENCY_STOP_BUTTONS
 
     def __post_init__(self) -> None:
         check_robot_address(self.robot_address)
+        if not self.emergency_stop_buttons:
+            raise ValueError("A1BackendConfig.emergency_stop_buttons must name a button")
+        button_mask(self.emergency_stop_buttons)  # raises on an unknown name
         for name in ("dt", "receive_timeout", "reset_timeout", "tick_period"):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"A1BackendConfig.{name} must be > 0, got {getattr(self, name)}")
@@ -188,7 +195,7 @@ class A1Backend(Backend):
         self.link = LinkCounters()
         self.packet_rejects = PacketRejects()
         self._n = len(names)
-        self._shape = (self._n,)
+        self._stop_mask = button_mask(config.emergency_stop_buttons)
         self._damping = MotorCommand.damping(np.full(self._n, config.damping))
         self._fields = np.zeros((5, self._n))  # the command being sent: q, dq, kp, kd, tau
         self._magnitude = np.zeros((5, self._n))
@@ -198,7 +205,7 @@ class A1Backend(Backend):
         self._cmd = LowCmd.zeros()
         self._cmd.mode[_LEG_SLOTS] = MOTOR_MODE_SERVO
         cmd = self._cmd
-        self._cmd_fields = (cmd.q, cmd.dq, cmd.kp, cmd.kd, cmd.tau)  # _FIELDS order
+        self._cmd_fields = (cmd.q, cmd.dq, cmd.kp, cmd.kd, cmd.tau)  # MOTOR_COMMAND_FIELDS order
         self._buffer = bytearray(4096)  # larger than any valid packet: a longer one is cut
         self._view = memoryview(self._buffer)
         self._last: Measurement | None = None
@@ -373,6 +380,7 @@ class A1Backend(Backend):
             imu=ImuReading(quaternion, state.imu_gyroscope, state.imu_accelerometer),
             foot_force=foot_force,
             true_state=None,
+            operator_stop=buttons_held(state.wireless_remote, self._stop_mask),
         )
         check_finite(
             ("joint_position", measurement.joint_position),
@@ -388,20 +396,15 @@ class A1Backend(Backend):
     def _check(self, command: MotorCommand) -> None:
         """Copy ``command`` into the field buffer (5, n); raise :class:`BackendError` naming
         the first misshaped, non-finite or beyond-float32 field (nothing is sent)."""
-        shape, fields = self._shape, self._fields
+        check_command_shape(command, self._n)
+        fields = self._fields
         arrays = (command.q, command.dq, command.kp, command.kd, command.tau)
-        for name, array in zip(_FIELDS, arrays, strict=True):
-            if array.shape != shape:
-                raise BackendError(
-                    f"motor command {name} must have {self._n} entries, got shape {array.shape}"
-                    "; nothing sent"
-                )
         for index, array in enumerate(arrays):
             fields[index] = array
         np.abs(fields, out=self._magnitude)
         if float(self._magnitude.max()) <= _FLOAT32_MAX:  # False for a NaN too
             return
-        for name, magnitude in zip(_FIELDS, self._magnitude, strict=True):
+        for name, magnitude in zip(MOTOR_COMMAND_FIELDS, self._magnitude, strict=True):
             bad = np.flatnonzero(~(magnitude <= _FLOAT32_MAX))
             if bad.size:
                 value = getattr(command, name)[bad[0]]

@@ -71,6 +71,7 @@ from player.backends.a1_codec import (
     decode_low_cmd,
     encode_low_state,
 )
+from player.backends.a1_remote import REMOTE_SIZE, RemoteReading, button_mask, encode_remote
 from player.backends.arm_bus import (
     ARM_COMMAND_SIZE,
     ARM_COMMAND_TAG,
@@ -172,6 +173,7 @@ class A1Emulator:
         sim: the simulator (its truth is for in-process judges only).
         counters: what was served.
         link_up: ``False`` drops every datagram and sends nothing (link loss).
+        remote: the 40 ``wirelessRemote`` bytes every state carries (:meth:`press`).
         error: what ended a :meth:`start` thread, if it failed.
     """
 
@@ -186,6 +188,7 @@ class A1Emulator:
         )
         self.counters = EmulatorCounters()
         self.link_up = True
+        self.remote = bytes(REMOTE_SIZE)  # no button held
         self.error: BaseException | None = None
         self._period_ticks = round(self.sim.dt / config.tick_period)
         self._tick = config.initial_tick % TICK_WRAP
@@ -227,6 +230,19 @@ class A1Emulator:
     def applied(self) -> MotorCommand:
         """A copy of the command the motors applied in the last period (model order)."""
         return MotorCommand(*self._fields.copy())
+
+    def press(self, *buttons: str) -> None:
+        """Hold ``buttons`` (names of :data:`~player.backends.a1_remote.BUTTONS`) on the
+        emulated remote from the next state on; no name releases every button."""
+        self.remote = encode_remote(RemoteReading(button_mask(buttons), 0.0, 0.0, 0.0, 0.0, 0.0))
+
+    def place(self, q: np.ndarray) -> None:
+        """Start the robot at configuration ``q`` (nq,) at rest instead of the ``stand``
+        keyframe (e.g. lying, to test standing up); only before serving."""
+        if self.counters.commands:
+            raise RuntimeError("A1Emulator.place after the first command")
+        self._measurement = self.sim.set_state(q, np.zeros(len(q) - 1))  # nv = nq - 1
+        self._state_packet = encode_low_state(self._low_state(self._measurement))
 
     def stream_to(self, address: tuple[str, int]) -> None:
         """Send the state stream before the first command to ``address`` (loopback only)."""
@@ -375,6 +391,7 @@ class A1Emulator:
             foot_force=feet,
             foot_force_est=np.zeros(4, np.int16),  # not modelled
             tick=self._tick,
+            wireless_remote=self.remote,
         )
 
     # -------------------------------------------------------------------- threads

@@ -22,8 +22,8 @@ from typing import Self
 import numpy as np
 
 from player.backends.camera import DepthCamera
-from player.exceptions import SensorError
-from player.messages import Measurement, MotorCommand
+from player.exceptions import BackendError, SensorError
+from player.messages import MOTOR_COMMAND_FIELDS, Measurement, MotorCommand
 
 DAMPING = 1.0  # [N m s / rad or N s / m] per-joint gain of the safe damping command
 DAMP_TIME = 1.0  # [s] how long the joints are damped after a fault or an operator's stop
@@ -76,3 +76,23 @@ def check_finite(*named: tuple[str, np.ndarray]) -> None:
         if bad.any():
             index = int(np.flatnonzero(bad)[0])
             raise SensorError(f"sensor value {name}[{index}] is {vector[index]}: not finite")
+
+
+def check_command_shape(command: MotorCommand, n: int) -> None:
+    """Raise :class:`BackendError` naming the first field of ``command`` that is not an
+    ``(n,)`` array (the caller sends nothing)."""
+    shape = (n,)
+    if (
+        command.q.shape == shape
+        and command.dq.shape == shape
+        and command.kp.shape == shape
+        and command.kd.shape == shape
+        and command.tau.shape == shape
+    ):
+        return
+    for name in MOTOR_COMMAND_FIELDS:
+        got = np.shape(getattr(command, name))
+        if got != shape:
+            raise BackendError(
+                f"motor command {name} must have {n} entries, got shape {got}; nothing sent"
+            )

@@ -25,13 +25,20 @@ from models.column import ColumnGeometry
 from models.mujoco_scene import ROOT_JOINT, build_scene, contact_geom_names
 from models.robot_model import RobotModel
 from models.state_conversion import StateConversion
-from player.backends.base import DAMPING, check_finite, check_state
+from player.backends.base import DAMPING, check_command_shape, check_finite, check_state
 from player.backends.imu_noise import ImuNoiseConfig, ImuNoiseModel
 from player.backends.mujoco_camera import MujocoDepthCamera
 from player.backends.simulation import SimulationBackend
 from player.exceptions import BackendError
 from player.indexing import as_slice
-from player.messages import ImuReading, Measurement, MotorCommand, RobotState, SupportContacts
+from player.messages import (
+    MOTOR_COMMAND_FIELDS,
+    ImuReading,
+    Measurement,
+    MotorCommand,
+    RobotState,
+    SupportContacts,
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -84,7 +91,7 @@ class MujocoBackend(SimulationBackend):
         # The motors' entries of the pinocchio q and v (views when consecutive).
         self._act_q = as_slice(np.array([robot.joint_q_index(n) for n in names]))
         self._act_v = as_slice(np.asarray(robot.actuated_v_indices))
-        self._shape = (len(names),)
+        self._n = len(names)
         self.tau_max = robot.tau_max
         self._tau_min = -self.tau_max
         n_act = len(names)
@@ -129,15 +136,7 @@ class MujocoBackend(SimulationBackend):
     def step(self, command: MotorCommand) -> Measurement:
         if not self._started:
             raise BackendError("MujocoBackend.step called before reset")
-        shape = self._shape
-        if not (
-            command.q.shape == shape
-            and command.dq.shape == shape
-            and command.kp.shape == shape
-            and command.kd.shape == shape
-            and command.tau.shape == shape
-        ):
-            self._check(command)  # names the bad field
+        check_command_shape(command, self._n)
         data, tau = self.data, self._tau
         for _ in range(self.config.substeps):
             command.demanded_torque(data.qpos[self._qpos], data.qvel[self._dof], tau, self._scratch)
@@ -167,18 +166,14 @@ class MujocoBackend(SimulationBackend):
             self.depth_camera.close()
 
     def _check(self, command: MotorCommand) -> None:
-        n = self.actuator_ids.shape[0]
-        for name in ("q", "dq", "kp", "kd", "tau"):
+        check_command_shape(command, self._n)
+        for name in MOTOR_COMMAND_FIELDS:
             array = getattr(command, name)
-            if array.shape != (n,):
-                raise BackendError(
-                    f"motor command {name} must have {n} entries, got shape {array.shape}"
-                )
             # A sum is finite only if every entry is (the cheap test; exact one if it fails).
             if not math.isfinite(float(array.sum())) and not np.all(np.isfinite(array)):
                 bad = int(np.flatnonzero(~np.isfinite(array))[0])
                 raise BackendError(
-                    f"motor command {name}[{bad}] is {array[bad]}: {n} finite values needed"
+                    f"motor command {name}[{bad}] is {array[bad]}: {self._n} finite values needed"
                 )
 
     # ------------------------------------------------------------------- measurement

@@ -37,6 +37,9 @@ Faults, each latching damping (``damping_latched``, ``damping_reason``, ``faults
 - ``stale``: ``stale_ticks`` measurements in a row whose ``time`` did not advance (the
   convention for "no new packet": a backend repeats its last measurement); fewer are
   passed on as they are; raises :class:`BackendError`;
+- ``operator_stop``: a measurement says the operator holds the emergency stop
+  (``Measurement.operator_stop``: the A1 remote's stop buttons); raises
+  :class:`BackendError`; the latch cannot be reset while it is held;
 - ``watchdog``: more than ``max_missed_ticks`` consecutive periods between two ``step``
   calls (wall time, the injectable ``clock``) over ``deadline`` (1.5 dt by default); the
   motors get damping that tick instead of the command; raises :class:`BackendError`. A
@@ -82,7 +85,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from models.robot_model import RobotModel
-from player.backends.base import Backend
+from player.backends.base import Backend, check_command_shape
 from player.backends.camera import DepthCamera
 from player.backends.safety_limits import FIELDS, CommandBounds, SafetyLimits, command_bounds
 from player.exceptions import BackendError, SensorError
@@ -96,8 +99,10 @@ FAULT_KINDS = (
     "unexpected_error",
     "stale",
     "watchdog",
+    "operator_stop",
     "bad_command",  # refused, not latched
 )
+_STOP_HELD = "the emergency stop is still held"
 _HUGE = 1e154  # |x| beyond this squares to inf: such a value counts as non-finite
 _SENSED = (  # the readings checked finite, in the order of the check's buffer
     "joint_position",
@@ -157,7 +162,7 @@ class SafetyLayer(Backend):
         self._clock = clock
         self._names = robot.actuated_joint_names
         n = len(self._names)
-        self._shape = (n,)
+        self._n = n
         self._lower = self.bounds.lower()
         self._upper = self.bounds.upper()
         # Preallocated buffers: the caller's command copied in (raw), the one sent (out).
@@ -330,6 +335,8 @@ class SafetyLayer(Backend):
             self._measurement_fault = ""
         else:
             self._accept(measurement)
+        if measurement.operator_stop:
+            self._operator_stopped()
         return measurement
 
     def damp(self) -> Measurement:
@@ -364,20 +371,11 @@ class SafetyLayer(Backend):
     def _limit(self, command: MotorCommand) -> MotorCommand:
         """The command to send: ``command`` clamped and power-limited, in the layer's own
         buffers (``command`` is not touched)."""
-        shape = self._shape
-        if not (
-            command.q.shape == shape
-            and command.dq.shape == shape
-            and command.kp.shape == shape
-            and command.kd.shape == shape
-            and command.tau.shape == shape
-        ):
+        try:
+            check_command_shape(command, self._n)
+        except BackendError:
             self.faults["bad_command"] += 1
-            bad = next(f for f in FIELDS if np.shape(getattr(command, f)) != shape)
-            raise BackendError(
-                f"motor command {bad} must have shape {shape}, got "
-                f"{np.shape(getattr(command, bad))}; nothing sent"
-            )
+            raise
         raw, out = self._raw, self._out
         raw[Q] = command.q
         raw[DQ] = command.dq
@@ -462,7 +460,17 @@ class SafetyLayer(Backend):
             raise
         self._inner_error = ""
         self._accept(measurement)
+        if measurement.operator_stop:
+            self._measurement_fault = _STOP_HELD
         return measurement
+
+    def _operator_stopped(self) -> None:
+        """The operator holds the emergency stop: latch (once) and raise."""
+        self._measurement_fault = _STOP_HELD
+        if not self.damping_latched:
+            self.faults["operator_stop"] += 1
+            self._latch("operator_stop", "emergency stop: the operator holds the stop buttons")
+        raise BackendError(self._latched_text)
 
     def _inner_failed(self, error: Exception) -> None:
         """The inner backend raised: latch (the caller re-raises the same error)."""

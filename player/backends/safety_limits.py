@@ -35,6 +35,7 @@ from player.backends.a1_codec import (
     A1_THIGH_MAX,
     A1_THIGH_MIN,
 )
+from player.messages import MOTOR_COMMAND_FIELDS
 
 # ------------------------------------------------------------------------------- gains
 # unitree_legged_sdk v3.3.1 safety.h: ``PositionProtect(LowCmd&, LowState&, double limit =
@@ -78,7 +79,7 @@ STALE_TICKS = 20  # consecutive measurements whose time did not advance
 # ------------------------------------------------------------------------------ events
 EVENT_PERIOD = 1.0  # [s] of robot time between two reports of the same clamp (ours)
 
-FIELDS = ("q", "dq", "kp", "kd", "tau")  # MotorCommand's fields, the rows of the bounds
+FIELDS = MOTOR_COMMAND_FIELDS  # the rows of the bounds
 
 _A1_LEG_LIMITS = {  # a1_const.h (v3.3.1) by joint part [rad]
     "hip": (A1_HIP_MIN, A1_HIP_MAX),

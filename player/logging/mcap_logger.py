@@ -100,10 +100,13 @@ class McapLogger:
             message[key] = value
         self._write(topic, self._channel(topic, message), time, json.dumps(message).encode())
 
-    def log_protobuf(self, topic: str, time: float, message: Any) -> None:
+    def log_protobuf(
+        self, topic: str, time: float, message: Any, serialized: bytes | None = None
+    ) -> None:
         """Write one protobuf ``message`` (e.g. a Foxglove schema) at ``time`` [s]; its
         schema is registered under the message's full name (``foxglove.SceneUpdate``), so
-        Foxglove's panels recognise it."""
+        Foxglove's panels recognise it. ``serialized``: ``message.SerializeToString()``
+        already made (a message re-sent unchanged is not encoded again)."""
         if self._closed:
             return
         channel = self._channels.get(topic)
@@ -116,7 +119,8 @@ class McapLogger:
                 topic=topic, message_encoding="protobuf", schema_id=schema_id
             )
             self._channels[topic] = channel
-        self._write(topic, channel, time, message.SerializeToString())
+        data = message.SerializeToString() if serialized is None else serialized
+        self._write(topic, channel, time, data)
 
     def _write(self, topic: str, channel: int, time: float, data: bytes) -> None:
         """Add one message at ``time`` [s]; close and flush the chunk when the flush period

@@ -4,15 +4,18 @@ A tick hook of :class:`~player.mission.driver.MissionDriver`. Numeric series as 
 ``series_rate`` (decimated from the 1 kHz control rate): the motor command, and while
 walking the filtered base velocity, the whole-body QP's solve time and the tick time.
 Foxglove's schemas at ``scene_rate``: ``foxglove.FrameTransforms`` (world -> base, base ->
-every link, from pinocchio's kinematics of the measured configuration) and, when they
-change, ``foxglove.SceneUpdate`` entities: each tray with its manway box, the footholds'
-buffer and the filter's ellipse and circle (refit when perception updates them), and the
-planned and landed footholds of the tray walked on.
+every link, from pinocchio's kinematics of the measured configuration) and
+``foxglove.SceneUpdate``: the whole scene drawn so far, every tray with its manway box,
+the footholds' buffer and the filter's ellipse and circle (refit when perception updates
+them), and each tray's planned and landed footholds. It is re-sent whole at the scene
+rate, so a viewer that seeks anywhere in the log finds it; it is encoded again only when
+an entity changes, and zstd stores each chunk's repeats for a few bytes each.
 """
 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -88,6 +91,11 @@ class MissionRecorder:
         self._counts = (0, 0)
         self._tray = -1
         self._buffer = FootstepPlannerConfig().manway_buffer
+        # The whole scene as last drawn: entity id -> entity, and its encoding, re-sent
+        # at the scene rate (so a player seeking anywhere finds it) and rebuilt on change.
+        self._entities: dict[str, Any] = {}
+        self._scene_message: Any = None
+        self._scene_bytes = b""
 
     def on_tick(self, state: RobotState, command: MotorCommand) -> None:
         """The driver's tick hook."""
@@ -177,4 +185,8 @@ class MissionRecorder:
                     footholds_entity(time, f"{name} planned", planned_points, PLANNED_RGBA, 0.02)
                 )
         if entities:
-            self.log.log_protobuf(topics.SCENE, time, scene_update(entities))
+            self._entities.update((entity.id, entity) for entity in entities)
+            self._scene_message = scene_update(self._entities.values())
+            self._scene_bytes = self._scene_message.SerializeToString()
+        if self._scene_message is not None:
+            self.log.log_protobuf(topics.SCENE, time, self._scene_message, self._scene_bytes)

@@ -14,9 +14,12 @@ import time
 from dataclasses import replace
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from models import RobotModel, default_column
+from models.robot_description import FOOT_RADIUS
+from models.robot_model import base_roll_pitch
 from player.backends.a1 import (
     A1_ADDRESS,
     LINK_REJECTS,
@@ -36,11 +39,12 @@ from player.backends.a1_codec import (
     encode_low_state,
 )
 from player.backends.a1_emulator import A1Emulator, EmulatorConfig
+from player.backends.a1_remote import EMERGENCY_STOP_BUTTONS
 from player.backends.arm_bus import EmulatorArmBus, LoopbackArmBus, check_loopback
 from player.backends.base import DAMPING
 from player.backends.safety_layer import SafetyLayer
 from player.backends.safety_limits import SafetyLimits
-from player.behaviours import Hold, WalkTo
+from player.behaviours import Damp, DampConfig, Hold, StandUp, WalkTo
 from player.behaviours.hold import HOLD_GAINS, HoldConfig
 from player.estimation import EstimatedStateSource, StartPose
 from player.exceptions import BackendError, SensorError
@@ -515,6 +519,120 @@ def test_the_latch_clears_only_on_reset_after_the_link_is_back(link_loss, robot)
     assert link_loss["cleared"] is True
     assert link_loss["after"].time > link_loss["fresh"].time
     assert not link_loss["layer"].damping_latched
+
+
+# --------------------------------------------------------------------- standing up
+def lying_configuration(robot, column) -> np.ndarray:
+    """The robot on tray 0 at the column's start, legs folded under the trunk (thigh 1.25,
+    calf -2.6 rad), its lowest foot sphere on the plate: how it lies when powered on."""
+    x, y, yaw = column.robot_start
+    q = robot.standing_configuration(x, y, yaw, column.trays[0].height)
+    for leg in ("FL", "FR", "RL", "RR"):
+        q[robot.joint_q_index(f"{leg}_thigh_joint")] = 1.25
+        q[robot.joint_q_index(f"{leg}_calf_joint")] = -2.6
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    lowest = min(data.oMf[robot.frame_id(f)].translation[2] for f in robot.foot_frames)
+    q[2] += column.trays[0].height - lowest + FOOT_RADIUS
+    return q
+
+
+@pytest.mark.slow
+def test_the_robot_stands_up_from_lying_through_the_link_without_a_spike(robot):
+    """From lying, on the estimator, through the layer and the link: the gains ramp from
+    the measured posture, so no command is clamped or power-limited, and the robot ends
+    standing at the stance's height (judged on the emulator's truth)."""
+    column = default_column()
+    q_lying = lying_configuration(robot, column)
+    with A1Emulator(column, robot, EmulatorConfig(port=0)) as emulator:
+        emulator.place(q_lying)
+        backend = connect(robot, emulator)
+        layer = SafetyLayer(backend, robot, SafetyLimits(deadline=math.inf))
+        with layer:
+            x, y, yaw = column.robot_start
+            plate = column.trays[0].height
+            source = EstimatedStateSource(robot, StartPose(x, y, yaw, plate))
+            rates: list[float] = []
+            runner = Runner(
+                layer, robot, source, on_tick=lambda s, _c: rates.append(np.abs(s.v[6:]))
+            )
+            runner.reset()
+            # powered on: the motors damped, the robot settles into its lying posture
+            settled = runner.run(Damp(16, DampConfig(duration=1.0)))
+            rates.clear()
+            bounds = layer.bounds.q_lower, layer.bounds.q_upper
+            stood = runner.run(StandUp(robot, bounds=bounds))
+            clamped = dict(layer.clamp_counts)
+            power_limited = layer.power_limited_ticks
+            held = runner.run(Hold(robot, config=HoldConfig(duration=0.5)))
+            truth = emulator.sim.true_state().q.copy()
+    assert emulator.error is None
+    assert settled.ok, settled.reason
+    assert stood.ok, stood.reason
+    assert held.ok, held.reason
+    stance = robot.standing_configuration(x, y, yaw, plate)
+    assert truth[2] == pytest.approx(stance[2], abs=0.02)  # up from ~0.1 m lower
+    assert q_lying[2] < stance[2] - 0.08
+    roll, pitch = base_roll_pitch(truth)
+    assert abs(roll) < 0.05 and abs(pitch) < 0.05
+    assert not any(clamped.values()) and power_limited == 0  # during the stand
+    assert stood.max_torque_ratio < 1.0  # nothing demanded beyond a motor's limit
+    assert np.max(rates) < 3.0  # [rad/s] no joint slammed
+
+
+# ---------------------------------------------------------------- the emergency stop
+@pytest.mark.slow
+def test_the_remotes_emergency_stop_damps_the_robot_until_it_is_released_and_reset(robot):
+    """L2 + B held on the (emulated) remote mid-stand: the behaviour ends with the stop
+    named, the motors get pure damping from the next period on, and the latch is kept
+    while the buttons are held and clears once they are released."""
+    events: list[tuple[str, dict]] = []
+    with A1Emulator(default_column(), robot, EmulatorConfig(port=0)) as emulator:
+        backend = connect(robot, emulator)
+        layer = SafetyLayer(
+            backend,
+            robot,
+            SafetyLimits(deadline=math.inf),
+            on_event=lambda _t, text, **fields: events.append((text, fields)),
+        )
+        with layer:
+            column = default_column()
+            x, y, yaw = column.robot_start
+            source = EstimatedStateSource(robot, StartPose(x, y, yaw, column.trays[0].height))
+            runner = Runner(layer, robot, source)
+            runner.reset()
+            press_at = 200  # ticks into the stand
+            seen = {"n": 0}
+
+            def press(_state, _command):
+                seen["n"] += 1
+                if seen["n"] == press_at:
+                    emulator.press(*EMERGENCY_STOP_BUTTONS)
+
+            runner.on_tick = press
+            held = runner.run(Hold(robot, config=HoldConfig(duration=2.0)))
+            damped = emulator.applied
+            refused = layer.reset_damping()
+            emulator.press()  # released
+            layer.damp()
+            cleared = layer.reset_damping()
+            q0 = robot.standing_configuration()
+            standing = RobotState(0.0, q0, np.zeros(robot.nv))
+            hold = Hold(robot, q0)
+            hold.start(standing, layer.dt)
+            command = hold.tick(standing)
+            layer.step(command)
+            after = emulator.applied
+    assert emulator.error is None
+    assert not held.ok and "emergency stop" in held.reason
+    assert press_at <= held.ticks <= press_at + 2  # seen in the first state that carries it
+    assert layer.faults["operator_stop"] == 1
+    assert not (damped.kp.any() or damped.dq.any() or damped.tau.any())
+    np.testing.assert_allclose(damped.kd, DAMPING)
+    assert refused is False and cleared is True
+    causes = [fields.get("cause") for text, fields in events if text == "safety: damping latched"]
+    assert causes == ["operator_stop"]
+    np.testing.assert_allclose(after.kp, command.kp)  # driven again after the reset
 
 
 # ------------------------------------------------------------------ the command line

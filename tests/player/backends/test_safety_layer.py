@@ -209,6 +209,46 @@ def test_a_nan_measurement_latches_damping_until_an_operator_reset_once_it_is_fi
     assert layer.faults["non_finite"] == 1  # the NaNs while latched are not new faults
 
 
+class EmergencyStop(MockBackend):
+    """Its measurements say the operator holds the emergency stop while ``held``."""
+
+    held = False
+
+    def reset(self) -> Measurement:
+        return replace(super().reset(), operator_stop=self.held)
+
+    def step(self, command: MotorCommand) -> Measurement:
+        return replace(super().step(command), operator_stop=self.held)
+
+
+def test_the_emergency_stop_latches_damping_until_released_and_reset(robot):
+    backend = EmergencyStop(robot, robot.standing_configuration(), dt=DT)
+    layer, _, events = make(robot, backend)
+    command = within_limits(robot, layer.reset())
+    layer.step(command)
+    backend.held = True
+    with pytest.raises(BackendError, match="emergency stop"):
+        layer.step(command)  # sent, then the stop read: latched from here on
+    assert layer.damping_latched and layer.faults["operator_stop"] == 1
+    assert events.texts("safety: damping latched")[0]["cause"] == "operator_stop"
+    sent = len(backend.commands)
+    for _ in range(3):
+        with pytest.raises(BackendError, match="damping latched"):
+            layer.step(command)
+    for damped in backend.commands[sent:]:
+        assert_damping(damped)
+    assert not layer.reset_damping()  # refused while the buttons are held
+    assert events.texts("safety: damping reset refused")[0]["text_detail"] == (
+        "the emergency stop is still held"
+    )
+    backend.held = False
+    layer.damp()  # a reading without the stop comes in
+    assert layer.reset_damping() and not layer.damping_latched
+    layer.step(command)
+    np.testing.assert_array_equal(backend.commands[-1].kp, command.kp)
+    assert layer.faults["operator_stop"] == 1
+
+
 def test_the_backend_raising_a_sensor_error_latches_damping_and_is_re_raised(robot):
     error = SensorError("imu: no packet")
     backend = MockBackend(robot, robot.standing_configuration(), dt=DT, faults={2: error})
@@ -355,7 +395,7 @@ def test_a_non_finite_or_misshaped_command_is_refused_without_a_latch(robot):
     with pytest.raises(BackendError, match=r"tau\[3\] is nan"):
         layer.step(command)
     short = MotorCommand.zeros(15)
-    with pytest.raises(BackendError, match=r"q must have shape \(16,\)"):
+    with pytest.raises(BackendError, match=r"q must have 16 entries"):
         layer.step(short)
     assert backend.commands == [] and layer.faults["bad_command"] == 2
     assert not layer.damping_latched
