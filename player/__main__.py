@@ -16,6 +16,8 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen depth camera; must precede mujoco
 
+import numpy as np  # noqa: E402
+
 from library import directory_for  # noqa: E402
 from models.column import DEFAULT_COLUMN_FILE, ColumnGeometry, load_column  # noqa: E402
 from models.exceptions import ModelError  # noqa: E402
@@ -264,6 +266,42 @@ def _report(run_dir: str, column_file: str | None) -> int:
     return 0
 
 
+def _check_camera(column: ColumnGeometry, images: int, backend: str) -> int:
+    """Stand at the column's start pose on tray 0, facing its manway, take ``images`` depth
+    images and judge the camera (:mod:`player.perception.camera_check`): exit 0 if it
+    passes, 1 if not."""
+    if backend != "sim":
+        raise InputError(
+            f"check-camera: --backend {backend}: no depth-camera device backend is written yet "
+            "(only the simulated camera, --backend sim)"
+        )
+    if images < 1:
+        raise InputError(f"check-camera: --images must be >= 1, got {images}")
+    from player.backends import MujocoBackend
+    from player.perception.camera_check import CameraCheckConfig, check_camera
+
+    robot = RobotModel()
+    x, y, yaw = column.robot_start
+    q = robot.standing_configuration(x, y, yaw, column.trays[0].height)
+    with MujocoBackend(column, robot) as backend_:
+        backend_.set_state(q, np.zeros(robot.nv))
+        camera = backend_.depth_camera
+        assert camera is not None
+        taken = [camera.latest_image() for _ in range(images)]
+        believed = camera.transform_camera_to_world(q)
+        config = CameraCheckConfig(min_detections=min(images, CameraCheckConfig().min_detections))
+        check = check_camera(
+            taken, believed, camera.intrinsics, column, 0, known_pose=True, config=config
+        )
+    print("camera check (simulated camera, robot at the column's start pose on tray 0):")
+    for name, value, unit in check.rows():
+        print(f"  {name:<26} {value:>18} {unit}")
+    for failure in check.failures:
+        print(f"  FAIL: {failure}")
+    print("PASS" if check.ok else "FAIL")
+    return 0 if check.ok else 1
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # type: ignore[override]
         raise InputError(f"{self.prog}: {message}")
@@ -339,6 +377,14 @@ def _parser() -> argparse.ArgumentParser:
     report = commands.add_parser("report", help="draw a run's report (report.png, report.html)")
     report.add_argument("dir", help="run folder written by `mission`")
     report.add_argument("--column", default=None, help="column TOML file (default: the run's)")
+    check = commands.add_parser(
+        "check-camera",
+        help="judge the depth camera against the manway of known size (size, plate plane, "
+        "placement)",
+    )
+    column_option(check)
+    check.add_argument("--images", type=int, default=10, help="depth images to take")
+    check.add_argument("--backend", default="sim", help="sim (MuJoCo's camera)")
     from player.backends.a1_emulator import add_arguments
 
     add_arguments(commands.add_parser("emulate", help="the A1 on loopback UDP, MuJoCo behind"))
@@ -376,6 +422,7 @@ def main(argv: list[str] | None = None) -> int:
                 )
             ),
             "verify": lambda: _verify(column, args.library, args.only),
+            "check-camera": lambda: _check_camera(column, args.images, args.backend),
         }
         return commands[args.command]()
     except (InputError, ModelError) as error:

@@ -83,6 +83,9 @@ _XYZW = np.array([1, 2, 3, 0])  # of a w, x, y, z quaternion
 _FLOAT32_MAX = float(np.finfo(np.float32).max)  # a larger value would go out as inf
 
 
+_SPIN = 2e-4  # [s] the end of a wait spent spinning, not sleeping (sleep overshoots)
+
+
 def check_robot_address(address: str) -> str:
     """``address`` if the backend may send to it: loopback (127.0.0.0/8) or the A1's own.
 
@@ -122,6 +125,10 @@ class A1BackendConfig:
         emergency_stop_buttons: the remote's buttons that, held together, are the
             emergency stop (``Measurement.operator_stop``; names of
             :data:`~player.backends.a1_remote.BUTTONS`).
+        pace: send each command at the next slot of a ``dt`` grid of the wall clock, so
+            the loop runs at the robot's rate however fast the controller is (``None``:
+            on for the A1, off for a loopback emulator, whose physics is stepped by the
+            commands themselves).
     """
 
     robot_address: str = UDP_ROBOT_IP
@@ -134,6 +141,7 @@ class A1BackendConfig:
     tick_period: float = TICK_PERIOD
     foot_force_scale: float = FOOT_FORCE_SCALE
     emergency_stop_buttons: tuple[str, ...] = EMERGENCY_STOP_BUTTONS
+    pace: bool | None = None
 
     def __post_init__(self) -> None:
         check_robot_address(self.robot_address)
@@ -158,6 +166,8 @@ class LinkCounters:
         superseded: valid fresh states overtaken by a newer one in the same drain.
         missed_states: robot periods skipped between two accepted states.
         timeouts: steps (and damps) with no fresh state within ``receive_timeout``.
+        late_sends: paced steps that came more than half a period after their slot (the
+            loop fell behind the robot's clock; the next slot restarts from now).
     """
 
     sent: int = 0
@@ -168,6 +178,7 @@ class LinkCounters:
     superseded: int = 0
     missed_states: int = 0
     timeouts: int = 0
+    late_sends: int = 0
 
 
 class A1Backend(Backend):
@@ -212,6 +223,8 @@ class A1Backend(Backend):
         self._last_tick = 0
         self._elapsed = 0  # robot ticks since reset
         loopback = ipaddress.ip_address(config.robot_address).is_loopback
+        self.pace = (not loopback) if config.pace is None else config.pace
+        self._slot: float | None = None  # [s] perf_counter time of the next send
         self._socket = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
             self._socket.bind(("127.0.0.1" if loopback else "", config.local_port))
@@ -235,7 +248,7 @@ class A1Backend(Backend):
             BackendError: no valid state within ``reset_timeout`` (nothing was sent), or
                 the arm did not answer.
         """
-        self._last = None
+        self._last, self._slot = None, None
         timeout = self.config.reset_timeout
         state = self._receive(timeout)
         if state is None:
@@ -270,6 +283,8 @@ class A1Backend(Backend):
         self._check(command)
         # What came since the last step: read first, so the socket has room for the reply.
         early = self._drain()
+        if self.pace:
+            self._wait_for_slot()
         self._send()
         state = self._receive(self.config.receive_timeout, early)
         if state is None:
@@ -290,6 +305,21 @@ class A1Backend(Backend):
     def damp(self) -> Measurement:
         """Pure damping for one period: kp 0, dq 0, tau 0, kd ``config.damping``."""
         return self.step(self._damping)
+
+    def _wait_for_slot(self) -> None:
+        """Sleep, then spin the last 0.2 ms, until the next slot of the ``dt`` grid; a
+        step that comes over half a period late is counted and restarts the grid."""
+        now = time.perf_counter()
+        slot = now if self._slot is None else self._slot
+        if now > slot + 0.5 * self.dt:
+            self.link.late_sends += 1
+            slot = now
+        elif now < slot:
+            if slot - now > _SPIN:
+                time.sleep(slot - now - _SPIN)
+            while time.perf_counter() < slot:
+                pass
+        self._slot = slot + self.dt
 
     def _send(self) -> None:
         """Send the checked command's buffers: the legs over UDP, the arm over its bus."""

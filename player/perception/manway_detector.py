@@ -81,6 +81,12 @@ class ManwayDetector:
         plate_height: [m] world z of the plate's top surface; with the camera's pose it
             bounds the plane fit, so the tray seen through the hole is never taken for it.
         config: detector parameters.
+
+    Attributes:
+        last_plane: the plate's plane fitted in the last image, in the optical frame (its
+            normal toward the camera, its offset the camera's height above the plate), or
+            ``None`` if that image had no plate: what a camera check compares with the
+            robot's kinematics.
     """
 
     def __init__(
@@ -100,6 +106,7 @@ class ManwayDetector:
         self.config = config
         self.rng = np.random.default_rng(config.seed)
         self._rays = intrinsics.ray_directions()
+        self.last_plane: Plane | None = None
 
     @classmethod
     def from_column(
@@ -136,6 +143,7 @@ class ManwayDetector:
         depth = checked_depth_image(depth, self.intrinsics.shape)
         rotation, position = checked_camera_pose(transform_camera_to_world)
         config = self.config
+        self.last_plane = None
         valid = depth > 0.0  # NaN compares False
         n_valid = int(valid.sum())
         if n_valid < config.min_valid_pixels:
@@ -152,6 +160,7 @@ class ManwayDetector:
             up_in_camera,
             (height - config.max_height_error, height + config.max_height_error),
         )
+        self.last_plane = plane
         if plane is None or plane.n_inliers < config.min_plate_points:
             found = 0 if plane is None else plane.n_inliers
             return ManwayNotFound(

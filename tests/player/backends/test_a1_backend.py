@@ -521,6 +521,34 @@ def test_the_latch_clears_only_on_reset_after_the_link_is_back(link_loss, robot)
     assert not link_loss["layer"].damping_latched
 
 
+# -------------------------------------------------------------------------- pacing
+@pytest.mark.slow
+def test_a_paced_backend_sends_on_a_1_ms_grid_of_the_wall_clock(robot):
+    """With ``pace`` (the A1's default; off for loopback) the commands leave at the
+    robot's rate, not as fast as the controller and the lockstep emulator allow."""
+    with A1Emulator(default_column(), robot, EmulatorConfig(port=0)) as emulator:
+        backend = connect(robot, emulator)
+        assert backend.pace is False  # loopback: the emulator's own lockstep
+        backend.pace = True
+        with backend:
+            first = backend.reset()
+            command = MotorCommand.zeros(16)
+            command.kd[:] = DAMPING
+            sent = []
+            for _ in range(300):
+                backend.step(command)
+                sent.append(time.perf_counter())
+    assert first is not None
+    periods = np.diff(sent)
+    assert periods.sum() >= 0.299 * 0.999  # never faster than the grid
+    assert np.median(periods) == pytest.approx(1e-3, abs=1e-4)
+    assert backend.link.late_sends < 30  # a loaded machine may miss a few slots
+    # auto: on for the A1 (made, never reset: nothing is sent to it)
+    config = A1BackendConfig(robot_address=A1_ADDRESS, local_port=0)
+    with A1Backend(robot, LoopbackArmBus(), config) as robot_side:
+        assert robot_side.pace is True
+
+
 # --------------------------------------------------------------------- standing up
 def lying_configuration(robot, column) -> np.ndarray:
     """The robot on tray 0 at the column's start, legs folded under the trunk (thigh 1.25,
