@@ -286,7 +286,8 @@ def _check_camera(column: ColumnGeometry, images: int, backend: str) -> int:
     with MujocoBackend(column, robot) as backend_:
         backend_.set_state(q, np.zeros(robot.nv))
         camera = backend_.depth_camera
-        assert camera is not None
+        if camera is None:
+            raise InputError("check-camera: the simulated robot has no depth camera")
         taken = [camera.latest_image() for _ in range(images)]
         believed = camera.transform_camera_to_world(q)
         config = CameraCheckConfig(min_detections=min(images, CameraCheckConfig().min_detections))

@@ -40,6 +40,7 @@ from player.exceptions import BackendError, SensorError
 from player.perception.camera_intrinsics import CameraIntrinsics
 
 MILLIMETRE = 1e-3  # [m] per count of capture.depth
+_MAX_QUEUED = 8  # captures read past at most, to reach the newest
 
 
 @dataclass(frozen=True, slots=True)
@@ -55,6 +56,11 @@ class KinectConfig:
     device_id: int = 0
     timeout: float = 0.2
     max_depth: float = 3.86
+
+    def __post_init__(self) -> None:
+        for name in ("timeout", "max_depth"):
+            if not getattr(self, name) > 0.0:
+                raise ValueError(f"KinectConfig.{name} must be > 0, got {getattr(self, name)}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -191,13 +197,14 @@ class KinectDepthCamera(DepthCamera):
                 device.calibration.get_distortion_coefficients(depth_calibration)
             )
             first = self._capture()
-        except BackendError:
-            raise
-        except Exception as error:  # the SDK's own errors: no device, no calibration
+            if matrix.shape != (3, 3) or not np.all(np.isfinite(matrix)) or matrix[0, 0] <= 0:
+                raise BackendError(f"KinectDepthCamera: unusable camera matrix {matrix.tolist()}")
+        except Exception as error:  # the SDK's own errors too: no device, no calibration
+            self.close()  # a started device is stopped again
+            if isinstance(error, BackendError | SensorError):
+                raise
             raise BackendError(f"KinectDepthCamera: the device did not start: {error}") from None
         height, width = first.shape
-        if matrix.shape != (3, 3) or not np.all(np.isfinite(matrix)) or matrix[0, 0] <= 0.0:
-            raise BackendError(f"KinectDepthCamera: unusable camera matrix {matrix.tolist()}")
         self.intrinsics = CameraIntrinsics(
             width, height, float(matrix[0, 0]), float(matrix[1, 1]),
             float(matrix[0, 2]), float(matrix[1, 2]),
@@ -211,12 +218,19 @@ class KinectDepthCamera(DepthCamera):
             SensorError: no frame within the timeout, or a frame without depth.
         """
         timeout_ms = round(self.config.timeout * 1e3)
+        device = self._device
         try:
-            capture = self._device.get_capture(timeout=timeout_ms)
+            capture = device.get_capture(timeout=timeout_ms)
         except Exception as error:  # pyk4a.K4ATimeoutException, K4AException
             raise SensorError(
                 f"Kinect: no depth frame within {timeout_ms} ms ({type(error).__name__}: {error})"
             ) from None
+        # The SDK queues captures oldest first: take the newest (its pose is now's).
+        for _ in range(_MAX_QUEUED):
+            try:
+                capture = device.get_capture(timeout=0)
+            except Exception:  # noqa: BLE001 - the queue is empty: this one is the newest
+                break
         depth = getattr(capture, "depth", None)
         if depth is None or np.ndim(depth) != 2:
             raise SensorError("Kinect: a capture without a depth image")

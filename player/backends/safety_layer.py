@@ -38,8 +38,10 @@ Faults, each latching damping (``damping_latched``, ``damping_reason``, ``faults
   convention for "no new packet": a backend repeats its last measurement); fewer are
   passed on as they are; raises :class:`BackendError`;
 - ``operator_stop``: a measurement says the operator holds the emergency stop
-  (``Measurement.operator_stop``: the A1 remote's stop buttons); raises
-  :class:`BackendError`; the latch cannot be reset while it is held;
+  (``Measurement.operator_stop``: the A1 remote's stop buttons), whichever call brought
+  it: ``step`` (which then raises :class:`BackendError`; the command of that period was
+  already sent), ``damp``, or ``reset``/``set_state`` (armed latched: nothing but damping
+  is ever sent); the latch cannot be reset while it is held;
 - ``watchdog``: more than ``max_missed_ticks`` consecutive periods between two ``step``
   calls (wall time, the injectable ``clock``) over ``deadline`` (1.5 dt by default); the
   motors get damping that tick instead of the command; raises :class:`BackendError`. A
@@ -267,6 +269,8 @@ class SafetyLayer(Backend):
         self._late, self._last_call = 0, None
         self._measurement_fault = self._inner_error = ""
         self._armed = True
+        if measurement.operator_stop:  # started with the stop held: latched before any send
+            self._note_stop()
         return measurement
 
     # ------------------------------------------------------------------------- tick
@@ -336,7 +340,8 @@ class SafetyLayer(Backend):
         else:
             self._accept(measurement)
         if measurement.operator_stop:
-            self._operator_stopped()
+            self._note_stop()
+            raise BackendError(self._latched_text)
         return measurement
 
     def damp(self) -> Measurement:
@@ -350,8 +355,9 @@ class SafetyLayer(Backend):
 
         Returns:
             Whether the latch is clear now: ``False`` (latch kept, an event says why) while
-            the cause persists: the last measurement seen is non-finite or stale, or the
-            inner backend's last call raised. The watchdog restarts from the next ``step``.
+            the cause persists: the last measurement seen is non-finite or stale or says
+            the emergency stop is held, or the inner backend's last call raised. The
+            watchdog restarts from the next ``step``.
         """
         if not self.damping_latched:
             return True
@@ -460,17 +466,17 @@ class SafetyLayer(Backend):
             raise
         self._inner_error = ""
         self._accept(measurement)
-        if measurement.operator_stop:
-            self._measurement_fault = _STOP_HELD
+        if measurement.operator_stop:  # pressed while damped: latched all the same
+            self._note_stop()
         return measurement
 
-    def _operator_stopped(self) -> None:
-        """The operator holds the emergency stop: latch (once) and raise."""
+    def _note_stop(self) -> None:
+        """The last measurement says the operator holds the emergency stop: latch (once),
+        and refuse a reset until a measurement without it comes in."""
         self._measurement_fault = _STOP_HELD
         if not self.damping_latched:
             self.faults["operator_stop"] += 1
             self._latch("operator_stop", "emergency stop: the operator holds the stop buttons")
-        raise BackendError(self._latched_text)
 
     def _inner_failed(self, error: Exception) -> None:
         """The inner backend raised: latch (the caller re-raises the same error)."""

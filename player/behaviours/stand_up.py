@@ -35,6 +35,7 @@ from player.backends.base import DAMPING
 from player.behaviours.base import Behaviour, Status
 from player.behaviours.hold import HOLD_GAINS, static_gravity_torques
 from player.control.joint_gains import JointGains
+from player.indexing import as_slice
 from player.messages import MotorCommand, RobotState
 
 
@@ -107,7 +108,9 @@ class StandUp(Behaviour):
         super().__init__()
         self.robot, self.config = robot, config
         stance = robot.standing_configuration() if q_stand is None else np.asarray(q_stand)
-        self._act_q = np.array([robot.joint_q_index(n) for n in robot.actuated_joint_names])
+        self._act_q = as_slice(
+            np.array([robot.joint_q_index(n) for n in robot.actuated_joint_names])
+        )
         self._target = stance[self._act_q].astype(float)
         self._gravity = static_gravity_torques(robot, stance)
         self._kp, self._kd = config.gains.vectors(robot)

@@ -68,7 +68,8 @@ class WholeBodyController:
     Args:
         robot: the robot model.
         friction: [-] foot-plate Coulomb coefficient (``ColumnGeometry.friction``).
-        dt: [s] control period (``Backend.dt``).
+        dt: [s] its own period: the backend's ``dt`` times the periods it is solved
+            every (:data:`player.locomotion.stack.CONTROLLER_TICKS`).
         config: gains and settings.
 
     Attributes:

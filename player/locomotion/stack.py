@@ -11,7 +11,8 @@ the robot is a backend's::
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+import math
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -22,14 +23,11 @@ from player.locomotion.walker import QuasiStaticWalker, WalkerConfig
 from player.messages import MotorCommand, RobotState
 from player.safety import SafetyFilter, SafetyFilterConfig
 
-# Control periods per whole-body solve: the QP (and its IK) at 500 Hz, the command it
-# makes held for two 1 kHz periods, during which the motor drivers keep closing the joint
-# impedance on fresh encoder readings (the split of Kim et al. 2019's WBIC on the MIT
-# Cheetah 3, 500 Hz, and of Unitree's 500 Hz low-level examples). The walker, its safety
-# filter and the gait still update every period. Measured on tray 0's default route
-# (bench_walk_route, two runs side by side): min h1 0.8016 / 0.8012, min h2 0.1043 both,
-# base deviation 8.84 / 8.83 cm, torque ratio 0.525 / 0.523, 116.6 s simulated in 33.7 s
-# of wall time instead of 49.6 s.
+# Control periods per whole-body solve: the QP (and its IK) at 500 Hz, its command held
+# for two 1 kHz periods while the motor drivers keep closing the joint impedance on fresh
+# encoder readings (the split of Kim et al. 2019's WBIC on the MIT Cheetah 3, and of
+# Unitree's 500 Hz low-level examples); the walker, its safety filter and the gait still
+# update every period. The measured effect is in the README ("Speed").
 CONTROLLER_TICKS = 2
 
 
@@ -51,8 +49,18 @@ class LocomotionStack:
     dt: float
     started: bool = False
     controller_ticks: int = CONTROLLER_TICKS
-    _phase: int = 0
-    _command: MotorCommand | None = None
+    _phase: int = field(default=0, init=False, repr=False)
+    _command: MotorCommand | None = field(default=None, init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.controller_ticks < 1:
+            raise ValueError(f"controller_ticks must be >= 1, got {self.controller_ticks}")
+        if not math.isclose(self.controller.dt, self.dt * self.controller_ticks):
+            raise ValueError(
+                f"the controller's period {self.controller.dt} s is not controller_ticks "
+                f"({self.controller_ticks}) x dt ({self.dt} s): build it with "
+                "LocomotionStack.create"
+            )
 
     @classmethod
     def create(
@@ -77,9 +85,7 @@ class LocomotionStack:
         safety = tray_filter(column, tray_index, dt, filter_config, walker_config)
         walker = QuasiStaticWalker(robot, column, tray_index, safety, walker_config)
         ticks = CONTROLLER_TICKS if controller_ticks is None else controller_ticks
-        if ticks < 1:
-            raise ValueError(f"controller_ticks must be >= 1, got {ticks}")
-        controller = WholeBodyController(robot, friction=column.friction, dt=dt * ticks)
+        controller = WholeBodyController(robot, friction=column.friction, dt=dt * max(ticks, 1))
         return cls(walker, controller, dt, controller_ticks=ticks)
 
     def start(self, state: RobotState) -> None:
@@ -90,7 +96,9 @@ class LocomotionStack:
         self._phase, self._command = 0, None
 
     def command(self, state: RobotState, goal_in_world: np.ndarray) -> MotorCommand:
-        """One control period toward ``goal_in_world`` [m] (2,).
+        """One control period toward ``goal_in_world`` [m] (2,): the walker updated, the
+        whole-body controller solved on the first call and every ``controller_ticks``-th
+        after it; on the calls between, the last command (the same object) is returned.
 
         Raises:
             InfeasibleQPError: the whole-body QP has no solution.

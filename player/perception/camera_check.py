@@ -167,7 +167,9 @@ def check_camera(
     if known_pose:
         center = np.median(np.array(centers), axis=0)
         center_error = float(np.hypot(*(center - column.manway_center_in_world(tray)[:2])))
-        yaw_error = math.remainder(float(np.median(yaws)) - manway.yaw, math.pi)
+        # about the column file's heading, each wrapped first: a hole near +-90 deg has
+        # measured headings on both ends of (-90, 90] deg
+        yaw_error = float(np.median([math.remainder(y - manway.yaw, math.pi) for y in yaws]))
     failures = []
     if abs(length - manway.length) > config.max_size_error or (
         abs(width - manway.width) > config.max_size_error

@@ -160,7 +160,6 @@ class ManwayDetector:
             up_in_camera,
             (height - config.max_height_error, height + config.max_height_error),
         )
-        self.last_plane = plane
         if plane is None or plane.n_inliers < config.min_plate_points:
             found = 0 if plane is None else plane.n_inliers
             return ManwayNotFound(
@@ -168,6 +167,7 @@ class ManwayDetector:
                 f"(at least {config.min_plate_points})",
                 timestamp,
             )
+        self.last_plane = plane
 
         labels = np.full(depth.shape, _MISSING, dtype=np.int8)
         distance = plane.signed_distance(points)

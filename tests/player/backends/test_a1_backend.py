@@ -612,8 +612,8 @@ def test_the_robot_stands_up_from_lying_through_the_link_without_a_spike(robot):
 @pytest.mark.slow
 def test_the_remotes_emergency_stop_damps_the_robot_until_it_is_released_and_reset(robot):
     """L2 + B held on the (emulated) remote mid-stand: the behaviour ends with the stop
-    named, the motors get pure damping from the next period on, and the latch is kept
-    while the buttons are held and clears once they are released."""
+    named, the motors get pure damping whatever is commanded afterwards, and the latch is
+    kept while the buttons are held and clears once they are released and reset."""
     events: list[tuple[str, dict]] = []
     with A1Emulator(default_column(), robot, EmulatorConfig(port=0)) as emulator:
         backend = connect(robot, emulator)
@@ -639,16 +639,19 @@ def test_the_remotes_emergency_stop_damps_the_robot_until_it_is_released_and_res
 
             runner.on_tick = press
             held = runner.run(Hold(robot, config=HoldConfig(duration=2.0)))
-            damped = emulator.applied
-            refused = layer.reset_damping()
-            emulator.press()  # released
-            layer.damp()
-            cleared = layer.reset_damping()
             q0 = robot.standing_configuration()
             standing = RobotState(0.0, q0, np.zeros(robot.nv))
             hold = Hold(robot, q0)
             hold.start(standing, layer.dt)
-            command = hold.tick(standing)
+            command = hold.tick(standing)  # a full-gain command keeps coming...
+            for _ in range(3):
+                with pytest.raises(BackendError, match="damping latched"):
+                    layer.step(command)
+            damped = emulator.applied  # ...and the motors get damping: the latch's
+            refused = layer.reset_damping()
+            emulator.press()  # released
+            layer.damp()
+            cleared = layer.reset_damping()
             layer.step(command)
             after = emulator.applied
     assert emulator.error is None

@@ -249,6 +249,34 @@ def test_the_emergency_stop_latches_damping_until_released_and_reset(robot):
     assert layer.faults["operator_stop"] == 1
 
 
+def test_a_robot_started_with_the_stop_held_gets_nothing_but_damping(robot):
+    backend = EmergencyStop(robot, robot.standing_configuration(), dt=DT)
+    backend.held = True
+    layer, _, _ = make(robot, backend)
+    command = within_limits(robot, layer.reset())
+    assert layer.damping_latched and layer.faults["operator_stop"] == 1
+    with pytest.raises(BackendError, match="damping latched"):
+        layer.step(command)
+    assert len(backend.commands) == 1
+    assert_damping(backend.commands[0])  # the first thing sent
+    assert not layer.reset_damping()
+
+
+def test_a_stop_pressed_while_damped_latches_even_once_released(robot):
+    backend = EmergencyStop(robot, robot.standing_configuration(), dt=DT)
+    layer, _, _ = make(robot, backend)
+    command = within_limits(robot, layer.reset())
+    backend.held = True
+    layer.damp()  # e.g. the runner damping after some other fault: the stop is tapped
+    backend.held = False
+    layer.damp()
+    assert layer.damping_latched and layer.faults["operator_stop"] == 1
+    with pytest.raises(BackendError, match="damping latched"):
+        layer.step(command)
+    assert_damping(backend.commands[-1])
+    assert layer.reset_damping()  # released: an explicit reset clears it
+
+
 def test_the_backend_raising_a_sensor_error_latches_damping_and_is_re_raised(robot):
     error = SensorError("imu: no packet")
     backend = MockBackend(robot, robot.standing_configuration(), dt=DT, faults={2: error})

@@ -61,7 +61,8 @@ def test_a_mount_pitched_2_deg_off_fails_naming_camera_pitch(standing):
     check = run(standing, believed @ rotation_about_x(math.radians(2.0)))
     assert not check.ok
     assert check.tilt_error == pytest.approx(math.radians(2.0), abs=math.radians(0.3))
-    assert abs(check.pitch_error) == pytest.approx(math.radians(2.0), abs=math.radians(0.3))
+    # the camera looks further down than the model says: positive
+    assert check.pitch_error == pytest.approx(math.radians(2.0), abs=math.radians(0.3))
     assert any("CAMERA_PITCH" in failure for failure in check.failures)
     # the size is measured in the plate's plane: the pitch does not change it
     assert abs(check.length_error) < 0.005 and abs(check.width_error) < 0.005

@@ -3,7 +3,6 @@ removed (checked pixel by pixel against the model written out here), millimetres
 metres, timeouts as sensor faults, a missing package named; and a MuJoCo view seen through
 a distorting lens passes the camera check once resampled."""
 
-import math
 import sys
 from types import SimpleNamespace
 
@@ -62,16 +61,20 @@ def test_without_distortion_the_image_is_the_raw_one_in_metres():
 
 
 class StandIn:
-    """The calls of ``pyk4a.PyK4A`` the camera makes, serving the given frames."""
+    """The calls of ``pyk4a.PyK4A`` the camera makes, with the SDK's queue of captures:
+    ``deliver`` queues frames, ``get_capture`` hands out the oldest, or times out."""
 
-    def __init__(self, frames, matrix, coefficients):
-        self.frames = list(frames)
+    def __init__(self, matrix, coefficients):
+        self.queue: list[np.ndarray] = []
         self.calibration = SimpleNamespace(
             get_camera_matrix=lambda kind: matrix if kind == "DEPTH" else None,
             get_distortion_coefficients=lambda kind: coefficients if kind == "DEPTH" else None,
         )
         self.started = self.stopped = False
         self.timeouts: list[int] = []
+
+    def deliver(self, *frames):
+        self.queue.extend(frames)
 
     def start(self):
         self.started = True
@@ -81,9 +84,9 @@ class StandIn:
 
     def get_capture(self, timeout):
         self.timeouts.append(timeout)
-        if not self.frames:
+        if not self.queue:
             raise TimeoutError("K4A_WAIT_RESULT_TIMEOUT")
-        return SimpleNamespace(depth=self.frames.pop(0))
+        return SimpleNamespace(depth=self.queue.pop(0))
 
 
 def matrix_of(intrinsics: CameraIntrinsics) -> np.ndarray:
@@ -91,20 +94,33 @@ def matrix_of(intrinsics: CameraIntrinsics) -> np.ndarray:
                      [0, 0, 1.0]])  # fmt: skip
 
 
-def test_frames_become_metres_and_a_missing_frame_is_a_sensor_fault(default_scene):
+def test_the_newest_frame_becomes_metres_and_a_missing_one_is_a_sensor_fault(default_scene):
+    old = np.full(PINHOLE.shape, 1000, np.uint16)
     frame = np.full(PINHOLE.shape, 1500, np.uint16)
     frame[0, 0], frame[1, 1] = 0, 5000  # no reading; beyond the mode's range
-    device = StandIn([frame, frame], matrix_of(PINHOLE), np.zeros(8))
+    device = StandIn(matrix_of(PINHOLE), np.zeros(8))
+    device.deliver(old)  # the first frame sizes the image
     camera = KinectDepthCamera(default_scene.robot, KinectConfig(timeout=0.05), device, "DEPTH")
     assert device.started and camera.intrinsics == PINHOLE
-    image = camera.latest_image()  # the second frame (the first sized the image)
+    device.deliver(old, old, frame)  # queued since the last read: the newest is taken
+    image = camera.latest_image()
     assert image[5, 5] == pytest.approx(1.5) and image[0, 0] == 0.0 and image[1, 1] == 0.0
+    assert not device.queue
     with pytest.raises(SensorError, match="no depth frame within 50 ms"):
         camera.latest_image()
-    assert device.timeouts == [50, 50, 50]
     camera.close()
     camera.close()
     assert device.stopped
+
+
+def test_a_device_that_fails_to_start_is_stopped_and_named(default_scene):
+    device = StandIn(np.zeros((3, 3)), np.zeros(8))
+    device.deliver(np.zeros(PINHOLE.shape, np.uint16))
+    with pytest.raises(BackendError, match="unusable camera matrix"):
+        KinectDepthCamera(default_scene.robot, KinectConfig(), device, "DEPTH")
+    assert device.started and device.stopped
+    with pytest.raises(ValueError, match="KinectConfig.timeout must be > 0"):
+        KinectConfig(timeout=0.0)
 
 
 def test_without_pyk4a_the_camera_names_the_package(monkeypatch, default_scene):
@@ -138,9 +154,13 @@ def test_a_view_through_a_distorting_lens_passes_the_camera_check(default_scene)
     clean_mm = np.rint(view.clean * 1e3)
     raw[inside] = clean_mm[v[inside].astype(int), u[inside].astype(int)]
     coefficients = 0.3 * OPENCV
-    device = StandIn([raw] * 7, matrix_of(intrinsics), coefficients)
+    device = StandIn(matrix_of(intrinsics), coefficients)
+    device.deliver(raw)
     camera = KinectDepthCamera(default_scene.robot, KinectConfig(), device, "DEPTH")
-    images = [camera.latest_image() for _ in range(6)]
+    images = []
+    for _ in range(6):
+        device.deliver(raw)
+        images.append(camera.latest_image())
     both = (images[0] > 0) & (view.clean > 0)
     assert both.mean() > 0.8
     assert np.median(np.abs(images[0][both] - view.clean[both])) < 2e-3
@@ -154,5 +174,6 @@ def test_a_view_through_a_distorting_lens_passes_the_camera_check(default_scene)
         [raw * 1e-3] * 6, view.transform_camera_to_world, intrinsics, default_scene.column, 0,
         known_pose=True,
     )  # fmt: skip
-    assert not bent.ok
-    assert math.isfinite(check.tilt_error)
+    assert not bent.ok and bent.detections == 6  # found, but measured 2 cm short
+    assert bent.length_error < -0.015
+    assert any("depth scale and intrinsics" in failure for failure in bent.failures)
