@@ -4,7 +4,8 @@ The emulator (:class:`~player.backends.a1_emulator.A1Emulator`) serves in a thre
 process and runs one physics period per command, so a round trip holds the emulator's
 own work (decode, one MuJoCo period with its sensors, encode) besides the link's. The
 walk is the estimator's (``EstimatedStateSource``) through the safety layer, as a real
-run would be. Quote the times beside this run's ``mujoco_step_median``: the machine is
+run would be, with the backend's sends paced on a 1 ms grid of the wall clock (as on the
+robot), so a deadline is met when a period ends on its slot. Quote the times beside this run's ``mujoco_step_median``: the machine is
 shared.
 """
 
@@ -31,6 +32,7 @@ from player.messages import Measurement, MotorCommand, RobotState
 from player.runner import Runner
 
 N_ROUND_TRIPS = 3000  # standing steps timed
+LATE = 1500.0  # [us] a paced period this long: the step missed its slot (A1Backend's rule)
 STAND_TIME = 3.0  # [s] of standing before the walk (with the walk, about 10 s)
 WALK = 0.1  # [m] forward
 
@@ -62,10 +64,15 @@ class _Timed(Backend):
         self.inner.close()
 
 
-def _connect(robot: RobotModel, emulator: A1Emulator) -> A1Backend:
+def _connect(robot: RobotModel, emulator: A1Emulator, pace: bool = False) -> A1Backend:
     host, port = emulator.address
     config = A1BackendConfig(
-        robot_address=host, robot_port=port, local_port=0, receive_timeout=1.0, reset_timeout=5.0
+        robot_address=host,
+        robot_port=port,
+        local_port=0,
+        receive_timeout=1.0,
+        reset_timeout=5.0,
+        pace=pace,
     )
     backend = A1Backend(robot, EmulatorArmBus((host, port)), config)
     emulator.stream_to(backend.local_address)
@@ -100,7 +107,7 @@ def _walk(robot: RobotModel, emulator: A1Emulator) -> dict[str, np.ndarray | flo
     column = emulator.sim.column
     x, y, yaw = column.robot_start
     goal = np.array([x + WALK, y])
-    backend = _connect(robot, emulator)
+    backend = _connect(robot, emulator, pace=True)  # sends on the robot's 1 ms grid
     inner = _Timed(backend)
     layer = SafetyLayer(inner, robot, SafetyLimits(deadline=math.inf))
     outer = _Timed(layer)
@@ -149,7 +156,7 @@ def run() -> dict[str, dict]:
         walk = _walk(robot, emulator)
     periods, layer = np.asarray(walk["periods"]), np.asarray(walk["layer"])
     player = np.asarray(walk["player"])
-    met = periods <= 1000.0
+    met = periods <= LATE  # paced: a period ends on its slot unless a step came late
     stood = int(walk["stood"])
     trip_note = (
         f"A1Backend.step standing, {trips.size} steps on loopback: encode, send, the "
@@ -157,7 +164,7 @@ def run() -> dict[str, dict]:
     )
     walk_note = (
         f"{walk['sim_time']:.1f} s: {STAND_TIME:g} s standing, {WALK:g} m walk, estimator + "
-        "safety layer + A1Backend + lockstep emulator in one process"
+        "safety layer + A1Backend (paced) + lockstep emulator in one process"
     )
     return {
         "a1_link_round_trip_p50": _figure(np.median(trips), "us", trip_note),
@@ -166,7 +173,9 @@ def run() -> dict[str, dict]:
             served, "us", "the emulator's part of a round trip (physics included), mean"
         ),
         "a1_link_deadlines_met": _figure(
-            100.0 * met.mean(), "%", f"loop periods within 1 ms (1 kHz) over {walk_note}"
+            100.0 * met.mean(),
+            "%",
+            f"paced loop periods under 1.5 ms (a send on its 1 kHz slot) over {walk_note}",
         ),
         "a1_link_deadlines_met_standing": _figure(
             100.0 * met[:stood].mean(), "%", "the same, standing (Hold) only"
