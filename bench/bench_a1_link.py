@@ -5,8 +5,8 @@ process and runs one physics period per command, so a round trip holds the emula
 own work (decode, one MuJoCo period with its sensors, encode) besides the link's. The
 walk is the estimator's (``EstimatedStateSource``) through the safety layer, as a real
 run would be, with the backend's sends paced on a 1 ms grid of the wall clock (as on the
-robot), so a deadline is met when a period ends on its slot. Quote the times beside this run's ``mujoco_step_median``: the machine is
-shared.
+robot), so a deadline is met when a period ends on its slot. Quote the times beside this
+run's ``mujoco_step_median``: the machine is shared.
 """
 
 from __future__ import annotations

@@ -47,18 +47,10 @@ def _mission(args: argparse.Namespace) -> int:
     from player.mission.run import Push, play_mission
     from player.verification.heading import HeadingError
 
+    robot_backend = None
     if args.backend == "a1":
-        from player.backends.a1 import A1_ADDRESS, check_robot_address
-
-        try:
-            check_robot_address(args.robot_address or A1_ADDRESS)
-        except ValueError as error:
-            raise InputError(f"--robot-address: {error}") from None
-        raise InputError(
-            "--backend a1: the A1 backend (player/backends/a1.py, tested against `python -m "
-            "player emulate`) is not wired into the mission yet, which needs a simulator"
-        )
-    if args.backend != "sim":
+        robot_backend = _a1_backend(args.robot_address, args.seed, args.estimator)
+    elif args.backend != "sim":
         raise InputError(f"--backend {args.backend}: 'sim' (MuJoCo) or 'a1' (the robot, UDP)")
     try:
         push = Push.parse(args.push) if args.push else None
@@ -87,15 +79,19 @@ def _mission(args: argparse.Namespace) -> int:
             push=push,
             on_progress=lambda line: print(line, flush=True),
             estimator=args.estimator,
+            robot_backend=robot_backend,
         )
     except (library.LibraryError, HeadingError, ValueError) as error:
+        if robot_backend is not None:
+            robot_backend.close()
         raise InputError(str(error)) from None
     result, data = outcome.result, outcome.summary
     if result.success:
         print(
             f"mission complete: trays {result.trays_inspected} inspected, {result.sim_time:.1f} s "
             f"simulated in {result.wall_time:.1f} s wall (x{data['realtime_factor']:.2f}); "
-            f"min h1 {data['min_h1']:.3f}, min h2 {data['min_h2']:.3f} at the measured base; "
+            f"min h1 {data['min_h1']:.3f}, min h2 {data['min_h2']:.3f} at the "
+            f"{'true' if data['safety_judged_on'] == 'simulator' else 'estimated'} base; "
             f"{result.unsafe_footholds} unsafe footholds; report: {out / 'report.html'}",
             flush=True,
         )
@@ -264,6 +260,56 @@ def _report(run_dir: str, column_file: str | None) -> int:
         raise InputError(str(error)) from None
     print(f"wrote {folder / 'report.png'} and {written}")
     return 0
+
+
+def _a1_backend(address: str | None, seed: int, estimator: bool):  # noqa: ANN202 - lazy import
+    """The A1 backend of ``mission --backend a1``: on loopback, an emulator's (`python -m
+    player emulate`: its UDP port, its depth camera on the next TCP port, its arm bus);
+    at the A1's address, refused until the arm's bus driver exists."""
+    from player.backends.a1 import (
+        A1_ADDRESS,
+        UDP_LOCAL_PORT,
+        UDP_ROBOT_PORT,
+        A1Backend,
+        A1BackendConfig,
+        check_robot_address,
+    )
+    from player.backends.arm_bus import EmulatorArmBus
+    from player.backends.emulator_camera import EmulatorDepthCamera
+    from player.exceptions import BackendError
+
+    host, _, port_text = (address or f"{A1_ADDRESS}:{UDP_ROBOT_PORT}").partition(":")
+    try:
+        check_robot_address(host)
+        port = int(port_text or UDP_ROBOT_PORT)
+    except ValueError as error:
+        raise InputError(f"--robot-address {address}: {error}") from None
+    if not estimator:
+        raise InputError("--backend a1: the robot measures no base pose; add --estimator")
+    if host == A1_ADDRESS:
+        raise InputError(
+            "--backend a1 at the A1: the arm's bus driver (Unitree A1-class actuators on "
+            "RS-485) is not written yet (player/backends/arm_bus.py has its interface and the "
+            "emulator's); play against `python -m player emulate` on 127.0.0.1"
+        )
+    robot = RobotModel()
+    config = A1BackendConfig(
+        robot_address=host,
+        robot_port=port,
+        local_port=UDP_LOCAL_PORT,  # where the emulator streams before the first command
+        receive_timeout=0.5,  # lockstep: the emulator also renders the camera's frames
+        reset_timeout=5.0,
+    )
+    try:
+        backend = A1Backend(robot, EmulatorArmBus((host, port)), config)
+        try:
+            backend.depth_camera = EmulatorDepthCamera(robot, (host, port + 1), seed=seed)
+        except BackendError:
+            backend.close()
+            raise
+    except (BackendError, OSError) as error:
+        raise InputError(f"--backend a1: {error}") from None
+    return backend
 
 
 def _check_camera(column: ColumnGeometry, images: int, backend: str) -> int:

@@ -341,6 +341,8 @@ class A1Backend(Backend):
             self._closed = True
             self._socket.close()
             self.arm.close()
+            if self.depth_camera is not None:
+                self.depth_camera.close()
 
     # ---------------------------------------------------------------- receiving
     def _receive(self, timeout: float, best: LowState | None = None) -> LowState | None:

@@ -81,6 +81,7 @@ from player.backends.arm_bus import (
     decode_arm_command,
     encode_arm_state,
 )
+from player.backends.emulator_camera import CameraServer
 from player.messages import Measurement, MotorCommand
 
 LOOPBACK = "127.0.0.1"
@@ -103,6 +104,9 @@ class EmulatorConfig:
         initial_tick: the robot clock's first value (a u32; near 2**32 to test the wrap).
         foot_force_scale: [N] per raw foot force count sent.
         imu_seed: seed of the simulated IMU's noise.
+        camera_port: TCP port on 127.0.0.1 of the depth camera
+            (:mod:`player.backends.emulator_camera`; 0: any free port; None: ``port + 1``,
+            or any free port when ``port`` is 0).
     """
 
     port: int = UDP_ROBOT_PORT
@@ -112,8 +116,13 @@ class EmulatorConfig:
     initial_tick: int = 0
     foot_force_scale: float = FOOT_FORCE_SCALE
     imu_seed: int = 0
+    camera_port: int | None = None
 
     def __post_init__(self) -> None:
+        if self.camera_port is not None and not 0 <= self.camera_port <= 0xFFFF:
+            raise ValueError(
+                f"EmulatorConfig: camera_port must be 0..65535, got {self.camera_port}"
+            )
         if not (0 <= self.port <= 0xFFFF and 0 < self.client_port <= 0xFFFF):
             raise ValueError(
                 f"EmulatorConfig: port must be 0..65535 and client_port 1..65535, got "
@@ -211,6 +220,17 @@ class A1Emulator:
             self._socket.close()
             raise
         self._socket.setblocking(False)
+        camera = self.sim.depth_camera
+        assert camera is not None  # the scene always has one
+        try:
+            camera_port = config.camera_port
+            if camera_port is None:
+                camera_port = config.port + 1 if config.port else 0
+            self.camera = CameraServer(camera, camera_port, lambda: self.sim.data.time)
+        except OSError:
+            self.sim.close()
+            self._socket.close()
+            raise
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
         self._closed = False
@@ -268,6 +288,14 @@ class A1Emulator:
         Returns:
             Why it ended: ``"max seconds"``, ``"max packets"`` or ``"stopped"``.
         """
+        try:
+            return self._serve(max_seconds, max_packets, stop)
+        finally:  # the depth render's GL context belongs to this thread: release it here
+            self.camera.camera.close()
+
+    def _serve(
+        self, max_seconds: float, max_packets: int | None, stop: threading.Event | None
+    ) -> str:
         clock = time.perf_counter
         end = clock() + max_seconds
         period = 1.0 / self.config.rate
@@ -289,8 +317,12 @@ class A1Emulator:
                         counters.streamed += 1
                     next_stream = max(next_stream + period, now)
                 wait = min(wait, max(next_stream - clock(), 0.0))
-            if select.select([self._socket], [], [], wait)[0]:
+            ready = select.select([self._socket, *self.camera.sockets()], [], [], wait)[0]
+            if self._socket in ready:
                 self._serve_waiting(max_packets)
+                ready.remove(self._socket)
+            if ready:
+                self.camera.handle(ready)
 
     def _serve_waiting(self, max_packets: int | None) -> None:
         """Handle every datagram waiting, in order of arrival."""
@@ -425,6 +457,7 @@ class A1Emulator:
         self._closed = True
         self.stop()
         self._socket.close()
+        self.camera.close()
         self.sim.close()
 
     def __enter__(self) -> Self:
@@ -458,6 +491,12 @@ def add_arguments(command: argparse.ArgumentParser) -> None:
     command.add_argument(
         "--max-packets", type=int, default=None, help="commands served before it stops"
     )
+    command.add_argument(
+        "--camera-port",
+        type=int,
+        default=None,
+        help="TCP port of the depth camera (default: --port + 1)",
+    )
 
 
 def run_from_cli(args: Any, say: Callable[[str], None] = print) -> int:
@@ -471,12 +510,15 @@ def run_from_cli(args: Any, say: Callable[[str], None] = print) -> int:
     if not args.max_seconds > 0.0 or (args.max_packets is not None and args.max_packets < 1):
         raise ValueError("--max-seconds must be > 0 and --max-packets >= 1")
     column = load_column(args.column)
-    config = EmulatorConfig(port=args.port, client_port=args.client_port, rate=args.rate)
+    config = EmulatorConfig(
+        port=args.port, client_port=args.client_port, rate=args.rate, camera_port=args.camera_port
+    )
     with A1Emulator(column, RobotModel(), config) as emulator:
         host, port = emulator.address
         bound = f"{args.max_packets} commands" if args.max_packets else "no command bound"
         say(
-            f"A1 emulator on {host}:{port} (MuJoCo, lockstep: one 1 ms period per LowCmd); "
+            f"A1 emulator on {host}:{port} (MuJoCo, lockstep: one 1 ms period per LowCmd), "
+            f"depth camera on {emulator.camera.address[0]}:{emulator.camera.address[1]}; "
             f"state to {LOOPBACK}:{args.client_port} at {args.rate:g} Hz until the first "
             f"command; stops after {args.max_seconds:g} s or {bound}"
         )

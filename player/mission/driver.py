@@ -29,7 +29,7 @@ import pinocchio as pin
 from models.column import ColumnGeometry
 from models.robot_model import RobotModel, base_roll_pitch
 from models.rotations import yaw_from_xyzw
-from player.backends import MujocoBackend
+from player.backends import Backend, MujocoBackend
 from player.backends.camera import DepthCamera
 from player.behaviours import Hold, HoldConfig, PlayTrajectory, SearchManway, Status
 from player.behaviours.walk_to import WalkTo
@@ -125,15 +125,19 @@ class MissionDriver:
         mission: Mission,
         column: ColumnGeometry,
         robot: RobotModel,
-        backend: MujocoBackend,
+        backend: Backend,
         runner: Runner,
         directory: str | Path,
         allow_unverified: bool = False,
         on_progress: Callable[[str], None] | None = None,
         seed: int = 0,
         detection: DetectionPipeline | None = None,
+        truth: Callable[[], RobotState] | None = None,
     ) -> None:
         self.seed = seed
+        # what judges the safety figures when the player runs on the estimate: the
+        # simulator's state (None on a robot: judged on the estimate itself)
+        self.truth = truth if truth is not None else getattr(backend, "true_state", None)
         self.detection = detection or InlineDetection()
         self._plate_heights = np.array([tray.height for tray in column.trays])  # [m]
         self._plan_data = robot.model.createData()  # the planned feet, for the estimator
@@ -205,10 +209,11 @@ class MissionDriver:
         estimator = self.estimator
         if estimator is not None:  # the contacts it is told; safety judged on the truth
             self._plan_contacts(estimator)
-            q = self.backend.true_state().q
-            error = math.hypot(q[0] - state.q[0], q[1] - state.q[1])
-            if error > result.max_estimate_error:
-                result.max_estimate_error = error
+            if self.truth is not None:
+                q = self.truth().q
+                error = math.hypot(q[0] - state.q[0], q[1] - state.q[1])
+                if error > result.max_estimate_error:
+                    result.max_estimate_error = error
         if self.walking and self.stack is not None:
             manway_on, rim_on = self.stack.walker.filter.enabled
             manway, rim = self._barriers
@@ -273,24 +278,21 @@ class MissionDriver:
         self.runner.state = state
         self.stack.start(state)
         self._record_estimate("after manway fix")
-        fixed = self.result.estimation[-1]
+        errors = {}  # against the truth, where there is one
+        if self.truth is not None:
+            fixed = self.result.estimation[-1]
+            errors = {"position_error": fixed["position_error"], "yaw_error": fixed["yaw_error"]}
         self.runner.event(
-            now,
-            "estimate anchored",
-            tray=tray,
-            yaw=yaw,
-            shift=np.asarray(shift),
-            position_error=fixed["position_error"],
-            yaw_error=fixed["yaw_error"],
+            now, "estimate anchored", tray=tray, yaw=yaw, shift=np.asarray(shift), **errors
         )
         c, s = math.cos(yaw), math.sin(yaw)
         return (measured[order] - pivot) @ np.array([[c, s], [-s, c]]) + pivot + shift
 
     def _record_estimate(self, label: str) -> None:
         """The estimate's error against the simulator's truth now (estimator runs only)."""
-        if self.estimator is None or self.runner.state is None:
+        if self.estimator is None or self.runner.state is None or self.truth is None:
             return
-        belief, truth = self.runner.state.q, self.backend.true_state().q
+        belief, truth = self.runner.state.q, self.truth().q
         self.result.estimation.append(
             {
                 "label": label,
@@ -583,10 +585,13 @@ class MissionDriver:
 
     def _play(self, plan: ChainPlan, stage: int) -> str:
         entry, playback = plan.entries[stage], plan.playbacks[stage]
+        backend = self.backend
+        if not isinstance(backend, MujocoBackend):  # play_mission refuses such missions
+            raise TypeError(f"{entry.trajectory.name}: judging a library motion needs MuJoCo")
         self.playback = playback
         try:
             outcome: StageOutcome = play_entry(
-                self.runner, self.backend, self.robot, self.column, entry, playback, self.criteria
+                self.runner, backend, self.robot, self.column, entry, playback, self.criteria
             )
         finally:
             self.playback = None

@@ -104,8 +104,8 @@ class MissionRecorder:
             self._next_series = time + self.series_period
             self.log.log(topics.COMMAND, time, q=command.q, dq=command.dq, kp=command.kp,
                          kd=command.kd, tau=command.tau)  # fmt: skip
-            if self.driver.estimator is not None:  # the truth beside the estimate
-                truth = self.driver.backend.true_state()
+            if self.driver.estimator is not None and self.driver.truth is not None:
+                truth = self.driver.truth()  # the truth beside the estimate
                 self.log.log(topics.TRUTH, time, q=truth.q, v=truth.v)
             stack = self.driver.stack
             if self.driver.walking and stack is not None:

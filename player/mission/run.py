@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from contextlib import ExitStack
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,7 +19,7 @@ import numpy as np
 from models.column import ColumnGeometry
 from models.robot_model import RobotModel
 from models.rotations import yaw_from_xyzw
-from player.backends import MujocoBackend, MujocoBackendConfig
+from player.backends import Backend, MujocoBackend, MujocoBackendConfig
 from player.backends.safety_layer import SafetyLayer
 from player.backends.safety_limits import SafetyLimits
 from player.estimation import EstimatedStateSource, StartPose
@@ -88,6 +89,8 @@ def play_mission(
     push: Push | None = None,
     on_progress: Callable[[str], None] | None = None,
     estimator: bool = False,
+    robot_backend: Backend | None = None,
+    truth: Callable[[], RobotState] | None = None,
 ) -> MissionOutcome:
     """Play ``mission`` in ``column`` (MuJoCo) and write the run folder ``out``.
 
@@ -96,10 +99,30 @@ def play_mission(
     :class:`~player.estimation.EstimatedStateSource`, started at the mission's start pose;
     the safety figures are still judged on the simulator's truth.
 
+    With ``robot_backend`` (an :class:`~player.backends.a1.A1Backend` with its depth camera)
+    the mission is played on that robot instead: it must run on the ``estimator``, the
+    robot stands where the mission's start pose says (nothing is placed), the safety
+    layer's watchdog keeps the loop's deadline unless the robot is a lockstep emulator on
+    loopback, and the safety figures are judged on ``truth`` (an emulator's simulator,
+    in-process) or else on the estimate. Its transitions are not played yet: their verdict
+    needs contact sensing only a simulator has (:mod:`player.playback_meter`).
+
     Raises:
         library.LibraryError, HeadingError, ValueError: an entry is missing, corrupt,
-            unverified (unless allowed) or does not fit; raised before the robot moves.
+            unverified (unless allowed) or does not fit, or a robot mission is asked
+            without the estimator or with a transition; raised before the robot moves.
     """
+    if robot_backend is not None:
+        if not estimator:
+            raise ValueError("a mission on the robot runs on the estimator (--estimator)")
+        if mission.crossings():
+            raise ValueError(
+                "a mission on the robot cannot play transitions yet: their criteria need "
+                "contact sensing that only the simulator has (player/playback_meter.py); "
+                "give it one tray"
+            )
+        if robot_backend.depth_camera is None:
+            raise ValueError("a mission on the robot needs its depth camera")
     out.mkdir(parents=True, exist_ok=True)
     robot = RobotModel()
     first = mission.inspections[0].tray
@@ -108,22 +131,31 @@ def play_mission(
     plate = column.trays[first].height
     source = EstimatedStateSource(robot, StartPose(x, y, yaw, plate)) if estimator else None
     say = on_progress or (lambda _line: None)
-    with (
-        MujocoBackend(column, robot, config) as backend,
-        McapLogger(out / "mission.mcap") as log,
-        WorkerDetection() as detection,
-    ):
-        # Every command passes the safety layer, as on the robot (its watchdog off: a
-        # simulation keeps no wall-clock deadline); the driver reads the simulator itself.
+    with ExitStack() as stack:
+        backend: Backend
+        if robot_backend is None:
+            sim = stack.enter_context(MujocoBackend(column, robot, config))
+            backend, truth = sim, sim.true_state
+        else:
+            backend = stack.enter_context(robot_backend)
+        log = stack.enter_context(McapLogger(out / "mission.mcap"))
+        detection = stack.enter_context(WorkerDetection())
+        # Every command passes the safety layer, as on the robot (its watchdog off where
+        # the robot keeps no wall-clock deadline: a simulation, a lockstep emulator).
         runner: Runner
 
         def report(time: float, text: str, /, **fields: object) -> None:
             runner.event(time, text, **fields)
 
-        layer = SafetyLayer(backend, robot, SafetyLimits(deadline=math.inf), on_event=report)
+        keeps_time = robot_backend is not None and bool(getattr(robot_backend, "pace", False))
+        limits = SafetyLimits() if keeps_time else SafetyLimits(deadline=math.inf)
+        layer = SafetyLayer(backend, robot, limits, on_event=report)
         runner = Runner(layer, robot, source, log=log)
         q0 = robot.standing_configuration(x=x, y=y, yaw=yaw, ground_height=plate)
-        runner.adopt(layer.set_state(q0, np.zeros(robot.nv)))
+        if robot_backend is None:
+            runner.adopt(layer.set_state(q0, np.zeros(robot.nv)))
+        else:
+            runner.reset()  # the robot stands where it stands: its first measurement
         driver = MissionDriver(
             mission,
             column,
@@ -135,6 +167,7 @@ def play_mission(
             on_progress=say,
             seed=seed,
             detection=detection,
+            truth=truth,
         )
         for entry in driver.result.entries:
             if not entry["verified"]:
@@ -145,13 +178,17 @@ def play_mission(
         if view:
             driver.add_tick_hook(_viewer_hook(column, robot, q0, say))
         if push is not None:
-            driver.add_tick_hook(_push_hook(driver, backend, push))
+            if robot_backend is not None:
+                raise ValueError("--push shoves a simulated robot only")
+            driver.add_tick_hook(_push_hook(driver, sim, push))
         # Before the robot moves: the camera's GL context and the detector's worker start
         # (else the first image would stall a control tick for a quarter of a second).
         driver.camera.capture()
         detection.wait_ready()
         result = driver.run()
     data = summary(result, seed, mission.source, column.source)
+    # min_h1, min_h2, the footholds and the fall: on the simulator's state, else the estimate
+    data["safety_judged_on"] = "simulator" if truth is not None else "estimate"
     data["safety_layer"] = {  # what the layer between the player and the motors did
         "clamps": dict(layer.clamp_counts),
         "power_limited_ticks": layer.power_limited_ticks,

@@ -1,0 +1,110 @@
+"""A mission on the robot's backend: ``A1Backend`` over loopback UDP to the MuJoCo emulator
+(its arm bus, its depth camera over TCP), on the estimator, through the safety layer; the
+emulator's simulator, in this process, only judges. One episode: tray 0's search, one
+inspection waypoint, the safe location. And the refusals of ``mission --backend a1``."""
+
+import math
+import subprocess
+import sys
+
+import pytest
+
+from models import RobotModel, default_column
+from player.backends.a1 import A1Backend, A1BackendConfig
+from player.backends.a1_emulator import A1Emulator, EmulatorConfig
+from player.backends.arm_bus import EmulatorArmBus
+from player.backends.emulator_camera import EmulatorDepthCamera
+from player.backends.mock import MockBackend
+from player.mission.mission_file import load_mission
+from player.mission.run import play_mission
+from tests.player.mission.mission_runs import write_mission
+
+pytestmark = pytest.mark.longest  # a 2-minute episode through the link: scheduled first
+
+ONE_TRAY = """
+direction = "down"
+start_pose = ["-22 in", "0 in", "0 deg"]
+safe_location = [0.75, 0.0]
+[[inspect]]
+tray = 0
+waypoints = [[0.50, -0.25]]
+"""
+
+
+@pytest.fixture(scope="module")
+def episode(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("robot")
+    mission = load_mission(write_mission(folder / "one_tray.toml", ONE_TRAY))
+    column, robot = default_column(), RobotModel()
+    with A1Emulator(column, robot, EmulatorConfig(port=0)) as emulator:
+        host, port = emulator.address
+        config = A1BackendConfig(
+            robot_address=host, robot_port=port, local_port=0, receive_timeout=0.5,
+            reset_timeout=5.0,
+        )  # fmt: skip
+        backend = A1Backend(robot, EmulatorArmBus((host, port)), config)
+        emulator.stream_to(backend.local_address)
+        emulator.start(max_seconds=900.0)  # it serves the camera's greeting too
+        backend.depth_camera = EmulatorDepthCamera(robot, emulator.camera.address, seed=0)
+        outcome = play_mission(
+            mission, column, folder / "run", "library/data", seed=0, estimator=True,
+            robot_backend=backend, truth=emulator.sim.true_state,
+        )  # fmt: skip
+        emulator.stop()
+        served = emulator.counters
+        frames = emulator.camera.frames_served
+        error = emulator.error
+    return outcome, served, frames, error, backend
+
+
+@pytest.mark.slow
+def test_the_mission_completes_on_the_robots_backend_safe_by_the_simulators_truth(episode):
+    outcome, served, frames, error, backend = episode
+    summary = outcome.summary
+    assert error is None
+    assert summary["success"], summary["halted"]
+    assert summary["safety_judged_on"] == "simulator"
+    assert summary["min_h1"] >= 0.0 and summary["min_h2"] >= 0.0
+    assert summary["unsafe_footholds"] == 0 and not summary["fell"]
+    assert all(w["distance"] < 0.05 for w in summary["waypoints"])
+    assert summary["safety_layer"]["faults"] == {}
+    # every period crossed the link, and the camera's frames came over TCP
+    assert served.commands == backend.link.sent and backend.link.timeouts == 0
+    assert frames > 100
+    fixes = [e for e in summary["estimation"] if e["label"] == "after manway fix"]
+    assert fixes and all(f["position_error"] < 0.01 for f in fixes)
+    assert math.isfinite(summary["sim_time_s"]) and summary["sim_time_s"] > 30.0
+
+
+def _mission(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "player", "mission", "--backend", "a1", *args],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (("--robot-address", "10.0.0.5:8007", "--estimator"), "only loopback"),
+        (("--robot-address", "127.0.0.1:18107"), "add --estimator"),
+        (("--robot-address", "192.168.123.10:8007", "--estimator"), "arm's bus driver"),
+        (("--robot-address", "127.0.0.1:18107", "--estimator"), "no emulator camera"),
+    ],
+)
+def test_a_robot_mission_that_cannot_be_played_is_refused_before_anything_moves(args, message):
+    done = _mission(*args)
+    assert done.returncode == 2, done.stdout + done.stderr
+    assert message in done.stderr and "Traceback" not in done.stderr
+
+
+def test_a_robot_mission_with_a_transition_or_without_the_estimator_is_refused(tmp_path):
+    robot = RobotModel()
+    backend = MockBackend(robot, robot.standing_configuration(), truth=False)
+    mission = load_mission("missions/default.toml")  # three trays: two crossings
+    with pytest.raises(ValueError, match="cannot play transitions yet"):
+        play_mission(mission, default_column(), tmp_path, "library/data", estimator=True,
+                     robot_backend=backend)  # fmt: skip
+    with pytest.raises(ValueError, match="runs on the estimator"):
+        play_mission(mission, default_column(), tmp_path, "library/data", robot_backend=backend)
+    assert not backend.commands  # refused before anything was sent
