@@ -49,7 +49,7 @@ def _mission(args: argparse.Namespace) -> int:
 
     robot_backend = None
     if args.backend == "a1":
-        robot_backend = _a1_backend(args.robot_address, args.seed, args.estimator)
+        robot_backend = _a1_backend(args.robot_address, args.seed, args.estimator, args.arm_ports)
     elif args.backend != "sim":
         raise InputError(f"--backend {args.backend}: 'sim' (MuJoCo) or 'a1' (the robot, UDP)")
     try:
@@ -262,10 +262,13 @@ def _report(run_dir: str, column_file: str | None) -> int:
     return 0
 
 
-def _a1_backend(address: str | None, seed: int, estimator: bool):  # noqa: ANN202 - lazy import
+def _a1_backend(  # noqa: ANN202 - lazy imports
+    address: str | None, seed: int, estimator: bool, arm_ports: str | None
+):
     """The A1 backend of ``mission --backend a1``: on loopback, an emulator's (`python -m
     player emulate`: its UDP port, its depth camera on the next TCP port, its arm bus);
-    at the A1's address, refused until the arm's bus driver exists."""
+    at the A1's address, the robot's: the arm on its two RS-485 buses (``arm_ports``:
+    ``YAW_PITCH,EXTENSION_WRIST`` serial ports) and the Azure Kinect."""
     from player.backends.a1 import (
         A1_ADDRESS,
         UDP_LOCAL_PORT,
@@ -274,7 +277,8 @@ def _a1_backend(address: str | None, seed: int, estimator: bool):  # noqa: ANN20
         A1BackendConfig,
         check_robot_address,
     )
-    from player.backends.arm_bus import EmulatorArmBus
+    from player.backends.arm_bus import ArmBus, EmulatorArmBus
+    from player.backends.camera import DepthCamera
     from player.backends.emulator_camera import EmulatorDepthCamera
     from player.exceptions import BackendError
 
@@ -286,28 +290,45 @@ def _a1_backend(address: str | None, seed: int, estimator: bool):  # noqa: ANN20
         raise InputError(f"--robot-address {address}: {error}") from None
     if not estimator:
         raise InputError("--backend a1: the robot measures no base pose; add --estimator")
-    if host == A1_ADDRESS:
-        raise InputError(
-            "--backend a1 at the A1: the arm's bus driver (Unitree A1-class actuators on "
-            "RS-485) is not written yet (player/backends/arm_bus.py has its interface and the "
-            "emulator's); play against `python -m player emulate` on 127.0.0.1"
-        )
     robot = RobotModel()
-    config = A1BackendConfig(
-        robot_address=host,
-        robot_port=port,
-        local_port=UDP_LOCAL_PORT,  # where the emulator streams before the first command
-        receive_timeout=0.5,  # lockstep: the emulator also renders the camera's frames
-        reset_timeout=5.0,
-    )
+    on_robot = host == A1_ADDRESS
+    if on_robot and not arm_ports:
+        raise InputError(
+            "--backend a1 at the A1: name the arm's two RS-485 serial ports, --arm-ports "
+            "YAW_PITCH,EXTENSION_WRIST (e.g. /dev/ttyUSB0,/dev/ttyUSB1)"
+        )
+    if on_robot:
+        config = A1BackendConfig(robot_address=host, robot_port=port)  # paced, watchdog on
+    else:
+        config = A1BackendConfig(
+            robot_address=host,
+            robot_port=port,
+            local_port=UDP_LOCAL_PORT,  # where the emulator streams before the first command
+            receive_timeout=0.5,  # lockstep: the emulator also renders the camera's frames
+            reset_timeout=5.0,
+        )
+    arm: ArmBus | None = None
+    camera: DepthCamera | None = None
     try:
-        backend = A1Backend(robot, EmulatorArmBus((host, port)), config)
-        try:
-            backend.depth_camera = EmulatorDepthCamera(robot, (host, port + 1), seed=seed)
-        except BackendError:
-            backend.close()
-            raise
+        if on_robot:
+            from player.backends.kinect_camera import KinectDepthCamera
+            from player.backends.unitree_motor_bus import UnitreeArmBus, default_drives
+
+            ports = (arm_ports or "").split(",")
+            if len(ports) != 2:
+                raise InputError(f"--arm-ports {arm_ports}: two serial ports, comma-separated")
+            arm = UnitreeArmBus(default_drives(*ports))
+            camera = KinectDepthCamera(robot)
+        else:
+            arm = EmulatorArmBus((host, port))
+            camera = EmulatorDepthCamera(robot, (host, port + 1), seed=seed)
+        assert arm is not None
+        backend = A1Backend(robot, arm, config)
+        backend.depth_camera = camera
     except (BackendError, OSError) as error:
+        for part in (camera, arm):
+            if part is not None:
+                part.close()
         raise InputError(f"--backend a1: {error}") from None
     return backend
 
@@ -379,6 +400,12 @@ def _parser() -> argparse.ArgumentParser:
     mission.add_argument("--backend", default="sim", help="sim (MuJoCo) or a1 (UDP)")
     mission.add_argument(
         "--robot-address", default=None, help="the A1's address (--backend a1; loopback: emulate)"
+    )
+    mission.add_argument(
+        "--arm-ports",
+        default=None,
+        metavar="YAW_PITCH,EXTENSION_WRIST",
+        help="the arm's two RS-485 serial ports (--backend a1 at the A1)",
     )
     mission.add_argument("--out", default=None, help="run folder (default: runs/<timestamp>)")
     mission.add_argument("--seed", type=int, default=0, help="seed of every random draw")

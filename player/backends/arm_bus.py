@@ -7,7 +7,8 @@ A1's own joints; the extension is a lead screw rated 250 N, 0.1 m/s), so Unitree
 A1-class actuators on their own RS-485 bus, driven with the same law
 ``tau + kp (q - q_m) + kd (dq - dq_m)``, are the consistent choice for the real arm.
 
-Only the interface and fakes exist now; the real RS-485 bus is a later job:
+The real bus is :class:`~player.backends.unitree_motor_bus.UnitreeArmBus` (Unitree's A1
+actuator frames over RS-485, through pyserial); here are the interface and the fakes:
 
 - :class:`ArmBus`: send the four joints' command fields, ask for and read their state;
 - :class:`LoopbackArmBus`: in-process, for tests (the other side calls :meth:`command`

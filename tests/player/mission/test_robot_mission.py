@@ -88,7 +88,17 @@ def _mission(*args: str) -> subprocess.CompletedProcess:
     [
         (("--robot-address", "10.0.0.5:8007", "--estimator"), "only loopback"),
         (("--robot-address", "127.0.0.1:18107"), "add --estimator"),
-        (("--robot-address", "192.168.123.10:8007", "--estimator"), "arm's bus driver"),
+        (("--robot-address", "192.168.123.10:8007", "--estimator"), "--arm-ports"),
+        (
+            (
+                "--robot-address",
+                "192.168.123.10:8007",
+                "--estimator",
+                "--arm-ports",
+                "/dev/null-arm-a,/dev/null-arm-b",
+            ),
+            "cannot open /dev/null-arm-a",
+        ),  # fmt: skip
         (("--robot-address", "127.0.0.1:18107", "--estimator"), "no emulator camera"),
     ],
 )
