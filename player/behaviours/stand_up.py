@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from models.blend import min_jerk, min_jerk_rate
 from models.robot_model import RobotModel
 from player.backends.base import DAMPING
 from player.behaviours.base import Behaviour, Status
@@ -66,19 +67,6 @@ class StandUpConfig:
                 raise ValueError(f"StandUpConfig.{name} must be > 0, got {getattr(self, name)}")
         if not self.start_damping >= 0.0:
             raise ValueError(f"StandUpConfig.start_damping must be >= 0, got {self.start_damping}")
-
-
-def min_jerk_rate(s: float) -> float:
-    """b'(s) = 30 s^2 - 60 s^3 + 30 s^4 on s clipped to [0, 1]."""
-    s = min(max(s, 0.0), 1.0)
-    return 30.0 * s * s * (1.0 - s) * (1.0 - s)
-
-
-def min_jerk(s: float) -> float:
-    """b(s) = 10 s^3 - 15 s^4 + 6 s^5 on s clipped to [0, 1]: 0 -> 1 with zero rate and
-    acceleration at both ends."""
-    s = min(max(s, 0.0), 1.0)
-    return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
 
 
 class StandUp(Behaviour):
@@ -151,12 +139,12 @@ class StandUp(Behaviour):
                     f"{self._error[worst]:.3f} from the stance (tolerance {config.tolerance:g})",
                 )
                 return None
-        posture = min_jerk(t / config.duration)
-        ramp = min_jerk(t / config.gain_ramp)
+        posture = float(min_jerk(t / config.duration))
+        ramp = float(min_jerk(t / config.gain_ramp))
         np.multiply(self._delta, posture, out=command.q)
         np.add(command.q, self._q0, out=command.q)
         np.multiply(
-            self._delta, min_jerk_rate(t / config.duration) / config.duration, out=command.dq
+            self._delta, float(min_jerk_rate(t / config.duration)) / config.duration, out=command.dq
         )
         np.multiply(self._kp, ramp, out=command.kp)
         np.multiply(self._kd, ramp, out=command.kd)

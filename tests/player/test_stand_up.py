@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from models import RobotModel
+from models.blend import min_jerk, min_jerk_rate
 from player.backends import MockBackend
 from player.backends.base import DAMPING
 from player.behaviours import HOLD_GAINS, StandUp, StandUpConfig
-from player.behaviours.stand_up import min_jerk, min_jerk_rate
 from player.runner import Runner
 
 DT = 0.001

@@ -36,6 +36,7 @@ import numpy as np
 import pinocchio as pin
 
 from models import RobotModel
+from models.blend import min_jerk
 from models.rotations import yaw_from_xyzw
 from trajopt.exceptions import TrajoptError
 from trajopt.intermediate.limb_ik import place_limb
@@ -46,12 +47,6 @@ ARM = "wheel"
 # [-] every joint's rate between two samples at most this fraction of its velocity limit
 RATE_FRACTION = 0.9
 _RETIMES = 6  # times a segment is built again, slower, before it is declared a jump
-
-
-def min_jerk(tau: np.ndarray | float) -> np.ndarray:
-    """[-] the min-jerk blend 10 tau^3 - 15 tau^4 + 6 tau^5 of ``tau`` in [0, 1]."""
-    x = np.clip(tau, 0.0, 1.0)
-    return x**3 * (10.0 - 15.0 * x + 6.0 * x**2)
 
 
 @dataclass(frozen=True, slots=True)
