@@ -14,6 +14,7 @@ from pathlib import Path
 
 import library
 from models import ColumnGeometry, RobotModel
+from trajopt.continuation import library_seed
 from trajopt.exceptions import TrajoptError
 from trajopt.export import to_trajectory
 from trajopt.intermediate import INTERMEDIATE_NAMES, build_intermediates
@@ -21,7 +22,7 @@ from trajopt.knot_functions import KnotFunctions
 from trajopt.pipeline import PipelineConfig, pose_summary, solve_transitions
 from trajopt.scene import ManwayScene
 from trajopt.solution import TransitionSolution
-from trajopt.transitions import ARM_PRE_MOTION, transition_specs
+from trajopt.transitions import ARM_PRE_MOTION, coarse, transition_specs
 
 
 @dataclass(frozen=True, slots=True)
@@ -67,7 +68,11 @@ def build_library(
 ) -> tuple[list[BuildRow], dict[str, TransitionSolution]]:
     """Solve *down* (and *up*, which needs *down*) and write the converged ones; then, when
     both are built (or ``only`` names an intermediate motion: from ``out_dir``'s), plan and
-    write the four intermediate motions joined to them."""
+    write the four intermediate motions joined to them.
+
+    For a column that differs from the default one only in its tray spacing, *down* is
+    solved by continuation from the committed library's (:mod:`trajopt.continuation`);
+    for the default column, or when that file cannot serve, from scratch."""
     cfg = config or PipelineConfig()
     robot = RobotModel()
     scene = ManwayScene.from_column(column)
@@ -85,7 +90,9 @@ def build_library(
     knots = KnotFunctions(robot)
     rows: list[BuildRow] = []
     solutions: dict[str, TransitionSolution] = {}
-    found = solve_transitions(robot, knots, scene, specs, cfg, with_up=only in (None, "up"))
+    seed = library_seed(robot, scene, coarse(specs["down"].phases, cfg.resolution))
+    with_up = only in (None, "up")
+    found = solve_transitions(robot, knots, scene, specs, cfg, with_up=with_up, seed=seed)
     entries: dict[str, library.Trajectory] = {}
     solutions["down"] = found.down
     if found.up is not None:

@@ -11,6 +11,11 @@ they are, the schedule reversed). Rigid-body dynamics without friction are rever
 (``rnea(q, -v, a) = rnea(q, v, a)``) and the NLP's constraints and cost read the same
 backwards, so that seed is a feasible point of *up* and close to its optimum.
 
+Given a :class:`trajopt.continuation.Seed` (a solved *down* at another tray spacing),
+*down* skips the keyframes and the rough stage: its fine-cover NLP is solved by
+continuation in the spacing from the seed (:mod:`trajopt.continuation`); *up* follows as
+above.
+
 Building a collocation NLP's solver takes much of a stage's time and needs only the
 schedule, so with ``PipelineConfig.background`` each collocation stage of *down* is built
 in a child process while the stage before it solves (:mod:`trajopt.stage_worker`): the
@@ -30,14 +35,16 @@ paths depend on its last bits. The measurements behind these choices are in
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from contextlib import ExitStack
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from models import RobotModel
+from models import INCH, RobotModel
 from trajopt.collocation import build_transition_problem
 from trajopt.collocation_config import CollocationConfig
+from trajopt.continuation import Seed, solve_down_continued
 from trajopt.guess import constant_guess, resample
 from trajopt.knot_functions import KnotFunctions
 from trajopt.scene import ManwayScene
@@ -81,15 +88,16 @@ class Transitions:
     """What :func:`solve_transitions` found.
 
     Attributes:
-        keyframes: the quasi-static keyframes of *down*.
-        down: *down*; its report counts the iterations of both collocation stages and,
-            as ``solve_time``, the wall time [s] of the whole *down* pipeline (keyframes,
-            both stages and their builds).
+        keyframes: the quasi-static keyframes of *down* (None when it was solved by
+            continuation from a seed).
+        down: *down*; its report counts the iterations of both collocation stages (or of
+            every continuation step) and, as ``solve_time``, the wall time [s] of the whole
+            *down* pipeline (keyframes, both stages and their builds).
         up: *up* (None if not asked for); its ``solve_time`` [s] is its NLP's build plus
             its IPOPT run.
     """
 
-    keyframes: TransitionSolution
+    keyframes: TransitionSolution | None
     down: TransitionSolution
     up: TransitionSolution | None
 
@@ -167,12 +175,14 @@ def solve_transitions(
     specs: dict[str, TransitionSpec],
     config: PipelineConfig,
     with_up: bool = True,
+    seed: Seed | None = None,
 ) -> Transitions:
-    """*down* from scratch (keyframes, rough-cover then fine-cover collocation) and, if
-    ``with_up``, *up* seeded by *down* reversed.
+    """*down* from scratch (keyframes, rough-cover then fine-cover collocation), or by
+    continuation from ``seed``, and, if ``with_up``, *up* seeded by *down* reversed.
 
-    The keyframe problem chooses the ready pose (``specs["down"].start_mode``); the
-    collocation NLPs start from exactly that pose.
+    From scratch the keyframe problem chooses the ready pose
+    (``specs["down"].start_mode``) and the collocation NLPs start from exactly that pose;
+    by continuation the start pose is the seed's.
     """
     tic = time.perf_counter()
     down_spec = specs["down"]
@@ -186,6 +196,33 @@ def solve_transitions(
         solver = replace(config.solver, mu_max=mu_max, block_hessian=fine)
         return StageSpec(schedule, scene, collocation, end_mode, label, solver)
 
+    fine_spec = stage("down", phases, config.collocation)
+    keyframes: TransitionSolution | None = None
+    if seed is not None:
+        label = f"down: continuation from {seed.scene.spacing / INCH:.1f} in, fine cover"
+        down = solve_down_continued(robot, knots, replace(fine_spec, label=label), seed)
+    else:
+        keyframes, down = _down_from_scratch(robot, knots, scene, specs, config, stage)
+        down = replace(down, report=replace(down.report, solve_time=time.perf_counter() - tic))
+    up = None
+    if with_up:  # built after down (see the module docstring)
+        up_spec = stage("up", up_phases(specs["up"], phases), config.collocation)
+        with start_stage(robot, knots, up_spec, background=False) as up_stage:
+            up = up_stage.solve(time_reversed(down.knots), down.q[-1].copy(), down.q[0].copy())
+    return Transitions(keyframes, down, up)
+
+
+def _down_from_scratch(
+    robot: RobotModel,
+    knots: KnotFunctions,
+    scene: ManwayScene,
+    specs: dict[str, TransitionSpec],
+    config: PipelineConfig,
+    stage: Callable[[str, tuple[Phase, ...], CollocationConfig], StageSpec],
+) -> tuple[TransitionSolution, TransitionSolution]:
+    """The keyframes and *down* (its report's iterations those of both stages)."""
+    down_spec = specs["down"]
+    phases = coarse(down_spec.phases, config.resolution)
     rough_spec = stage("down", phases, config.collocation.rough())
     fine_spec = stage("down", phases, config.collocation)
     with ExitStack() as stages:
@@ -202,18 +239,8 @@ def solve_transitions(
         q_start = keyframes.q[0]
         rough = rough_stage.solve(guess, q_start)
         fine = fine_stage.solve(rough.knots, q_start)
-    report = replace(
-        fine.report,
-        iterations=rough.report.iterations + fine.report.iterations,
-        solve_time=time.perf_counter() - tic,
-    )
-    down = replace(fine, report=report)
-    up = None
-    if with_up:  # built after down (see the module docstring)
-        up_spec = stage("up", up_phases(specs["up"], phases), config.collocation)
-        with start_stage(robot, knots, up_spec, background=False) as up_stage:
-            up = up_stage.solve(time_reversed(down.knots), down.q[-1].copy(), down.q[0].copy())
-    return Transitions(keyframes, down, up)
+    report = replace(fine.report, iterations=rough.report.iterations + fine.report.iterations)
+    return keyframes, replace(fine, report=report)
 
 
 def pose_summary(q: np.ndarray) -> str:
