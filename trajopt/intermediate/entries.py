@@ -220,13 +220,36 @@ def _put_wheel_down(
         builder.move_wheel(above, False)
     else:
         _route_arm(builder, _wheel_joints_at(builder.robot, builder.q, above, what, near))
+    touch = point + [0.0, 0.0, VERTICAL_TOUCH]
     if near is None:
         # the last centimetre straight down: a wheel that touches early while still
         # moving sideways rolls on the plate
-        builder.move_wheel(point + [0.0, 0.0, VERTICAL_TOUCH], grounded_at_end=False)
+        builder.move_wheel(touch, grounded_at_end=False)
         builder.move_wheel(point, grounded_at_end=True, duration=VERTICAL_TOUCH_TIME)
-    else:  # onto the neighbouring entry's posture exactly, in joint space
+    elif _arc_lowest(builder, near) >= point[2]:
+        # onto the neighbouring entry's posture exactly, in joint space
         builder.move_arm(near, builder.timing.wheel_line, lands=True)
+    else:
+        # that arc takes the wheel below its point before it lands (5 mm at 24 in: it
+        # touched 25 ms early in MuJoCo): along lines instead, in the posture nearest
+        # ``near``, which ends in ``near`` on the point
+        builder.move_wheel(touch, grounded_at_end=False, posture=near)
+        builder.move_wheel(point, grounded_at_end=True, posture=near, duration=VERTICAL_TOUCH_TIME)
+
+
+ARC_SAMPLES = 50  # [-] samples of a joint-space arm arc checked by _arc_lowest
+
+
+def _arc_lowest(builder: MotionBuilder, joints: np.ndarray) -> float:
+    """[m] the lowest height of the wheel's centre on the joint-space arc of the arm from
+    its joints now to ``joints``, the rest of the robot held."""
+    arm = limb_q_indices(builder.robot, "wheel")
+    q, start = builder.q.copy(), builder.q[arm].copy()
+    lowest = np.inf
+    for s in np.linspace(0.0, 1.0, ARC_SAMPLES + 1):
+        q[arm] = start + (np.asarray(joints) - start) * s
+        lowest = min(lowest, float(limb_points(builder.robot, q)[0][2]))
+    return lowest
 
 
 def _lift_wheel(builder: MotionBuilder) -> None:
