@@ -540,7 +540,8 @@ def test_a_paced_backend_sends_on_a_1_ms_grid_of_the_wall_clock(robot):
                 sent.append(time.perf_counter())
     assert first is not None
     periods = np.diff(sent)
-    assert periods.sum() >= 0.299 * 0.999  # never faster than the grid
+    # never faster than the grid: 299 sends 1 ms apart, less the jitter of two replies
+    assert periods.sum() >= 0.299 - 0.002
     assert np.median(periods) == pytest.approx(1e-3, abs=1e-4)
     assert backend.link.late_sends < 30  # a loaded machine may miss a few slots
     # auto: on for the A1 (made, never reset: nothing is sent to it)
