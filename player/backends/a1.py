@@ -41,6 +41,7 @@ import math
 import select
 import socket
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -188,6 +189,7 @@ class A1Backend(Backend):
         robot: the robot model (its 16 motors: the 12 legs then the 4 arm joints).
         arm: the arm's bus.
         config: addresses and timeouts.
+        clock, sleep: [s] the wall clock and the sleep of the pacing (injectable for tests).
 
     Attributes:
         link: the link's counters.
@@ -196,7 +198,12 @@ class A1Backend(Backend):
     """
 
     def __init__(
-        self, robot: RobotModel, arm: ArmBus, config: A1BackendConfig = A1BackendConfig()
+        self,
+        robot: RobotModel,
+        arm: ArmBus,
+        config: A1BackendConfig = A1BackendConfig(),
+        clock: Callable[[], float] = time.perf_counter,
+        sleep: Callable[[float], None] = time.sleep,
     ) -> None:
         names = robot.actuated_joint_names
         if tuple(names[:12]) != MODEL_LEG_JOINT_NAMES or len(names) != 12 + N_ARM_JOINTS:
@@ -224,6 +231,7 @@ class A1Backend(Backend):
         self._elapsed = 0  # robot ticks since reset
         loopback = ipaddress.ip_address(config.robot_address).is_loopback
         self.pace = (not loopback) if config.pace is None else config.pace
+        self._clock, self._sleep = clock, sleep
         self._slot: float | None = None  # [s] perf_counter time of the next send
         self._socket = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
@@ -309,15 +317,16 @@ class A1Backend(Backend):
     def _wait_for_slot(self) -> None:
         """Sleep, then spin the last 0.2 ms, until the next slot of the ``dt`` grid; a
         step that comes over half a period late is counted and restarts the grid."""
-        now = time.perf_counter()
+        clock = self._clock
+        now = clock()
         slot = now if self._slot is None else self._slot
         if now > slot + 0.5 * self.dt:
             self.link.late_sends += 1
             slot = now
         elif now < slot:
             if slot - now > _SPIN:
-                time.sleep(slot - now - _SPIN)
-            while time.perf_counter() < slot:
+                self._sleep(slot - now - _SPIN)
+            while clock() < slot:
                 pass
         self._slot = slot + self.dt
 

@@ -522,10 +522,44 @@ def test_the_latch_clears_only_on_reset_after_the_link_is_back(link_loss, robot)
 
 
 # -------------------------------------------------------------------------- pacing
+class FakeClock:
+    """A wall clock that moves only when slept on, spun on (a tick per read), or told."""
+
+    def __init__(self) -> None:
+        self.now, self.slept = 100.0, []
+
+    def __call__(self) -> float:
+        self.now += 1e-5  # a spin's read takes 10 us
+        return self.now
+
+    def sleep(self, seconds: float) -> None:
+        self.slept.append(seconds)
+        self.now += seconds
+
+
+def test_pacing_sends_on_the_grid_and_restarts_it_after_a_late_step(robot):
+    clock = FakeClock()
+    config = A1BackendConfig(robot_address="127.0.0.1", local_port=0, pace=True)
+    with A1Backend(robot, LoopbackArmBus(), config, clock=clock, sleep=clock.sleep) as backend:
+        sends = []
+        for work in (0.0, 0.0003, 0.0008, 0.0002, 0.0030, 0.0001):  # controller time [s]
+            clock.now += work
+            backend._wait_for_slot()
+            sends.append(clock.now)
+    gaps = np.diff(sends)
+    # on the 1 ms grid (to a spin's read) while the work fits; the 3 ms one is late: counted,
+    # and the grid restarts from it; the next send is one period after it
+    np.testing.assert_allclose(gaps[[0, 1, 2, 4]], 1e-3, atol=2e-5)
+    assert gaps[3] == pytest.approx(0.0030, abs=2e-5)
+    assert backend.link.late_sends == 1
+    assert all(s <= 1e-3 for s in clock.slept)  # it slept, then spun the last 0.2 ms
+
+
 @pytest.mark.slow
-def test_a_paced_backend_sends_on_a_1_ms_grid_of_the_wall_clock(robot):
+def test_a_paced_backend_sends_no_faster_than_the_grid_over_the_emulator(robot):
     """With ``pace`` (the A1's default; off for loopback) the commands leave at the
-    robot's rate, not as fast as the controller and the lockstep emulator allow."""
+    robot's rate, not as fast as the controller and the lockstep emulator allow (a loaded
+    machine can only make it slower: the bound is one way)."""
     with A1Emulator(default_column(), robot, EmulatorConfig(port=0)) as emulator:
         backend = connect(robot, emulator)
         assert backend.pace is False  # loopback: the emulator's own lockstep
@@ -539,11 +573,9 @@ def test_a_paced_backend_sends_on_a_1_ms_grid_of_the_wall_clock(robot):
                 backend.step(command)
                 sent.append(time.perf_counter())
     assert first is not None
-    periods = np.diff(sent)
-    # never faster than the grid: 299 sends 1 ms apart, less the jitter of two replies
-    assert periods.sum() >= 0.299 - 0.002
-    assert np.median(periods) == pytest.approx(1e-3, abs=1e-4)
-    assert backend.link.late_sends < 30  # a loaded machine may miss a few slots
+    # 299 sends 1 ms apart at least, less the jitter of two replies; unpaced, these
+    # round trips take 0.6-0.9 ms each on this machine
+    assert sent[-1] - sent[0] >= 0.299 - 0.002
     # auto: on for the A1 (made, never reset: nothing is sent to it)
     config = A1BackendConfig(robot_address=A1_ADDRESS, local_port=0)
     with A1Backend(robot, LoopbackArmBus(), config) as robot_side:
