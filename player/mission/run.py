@@ -127,13 +127,13 @@ def play_mission(
     robot = RobotModel()
     first = mission.inspections[0].tray
     x, y, yaw = mission.start_pose or column.robot_start
-    config = MujocoBackendConfig(camera_seed=seed, measured_only=estimator, imu_seed=seed)
     plate = column.trays[first].height
     source = EstimatedStateSource(robot, StartPose(x, y, yaw, plate)) if estimator else None
     say = on_progress or (lambda _line: None)
     with ExitStack() as stack:
         backend: Backend
         if robot_backend is None:
+            config = MujocoBackendConfig(camera_seed=seed, measured_only=estimator, imu_seed=seed)
             sim = stack.enter_context(MujocoBackend(column, robot, config))
             backend, truth = sim, sim.true_state
         else:
