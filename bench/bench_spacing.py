@@ -1,20 +1,24 @@
 """The supported tray spacings (``trajopt.scene.SUPPORTED_TRAY_SPACING``): the library built
 from scratch and verified in MuJoCo for columns that differ from the default only in their
-tray spacing, 22, 24 and 26 in (each as ``make library COLUMN=FILE`` would, into a
+tray spacing, 20, 22, 24 and 26 in (each as ``make library COLUMN=FILE`` would, into a
 temporary directory): per entry (transitions and intermediate motions) its solve time,
-IPOPT iterations or SCIP nodes, and the verdict of every (entry, tray) play."""
+IPOPT iterations or SCIP nodes, and the verdict of every (entry, tray) play; per spacing
+the build plus verify time, or the build's refusal (a spacing outside
+``SUPPORTED_TRAY_SPACING``: value 0, the reason in the note)."""
 
 from __future__ import annotations
 
 import dataclasses
 import tempfile
+import time
 from pathlib import Path
 
 from models import INCH, RobotModel, default_column
 from player.verification.verify import verify_library
 from trajopt.build import build_library
+from trajopt.exceptions import TrajoptError
 
-SPACINGS = (22.0, 24.0, 26.0)  # [in]
+SPACINGS = (20.0, 22.0, 24.0, 26.0)  # [in]
 
 
 def _figure(value: float, unit: str, note: str) -> dict:
@@ -27,10 +31,21 @@ def run() -> dict[str, dict]:
     for inches in SPACINGS:
         column = dataclasses.replace(default_column(), tray_spacing=inches * INCH)
         tag = f"spacing_{inches:.0f}in"
+        start = time.perf_counter()
         with tempfile.TemporaryDirectory() as folder:
             directory = Path(folder)
-            rows, _ = build_library(column, directory)
+            try:
+                rows, _ = build_library(column, directory)
+            except TrajoptError as error:
+                figures[f"{tag}_built"] = _figure(0, "-", f"refused: {error}")
+                continue
             results = verify_library(robot, column, directory)
+        figures[f"{tag}_built"] = _figure(
+            sum(row.written is not None for row in rows), "-", f"of {len(rows)} entries written"
+        )
+        figures[f"{tag}_build_and_verify_time"] = _figure(
+            time.perf_counter() - start, "s", "make library COLUMN=FILE: the build plus verify"
+        )
         for row in rows:
             figures[f"{tag}_{row.name}_solve_time"] = _figure(
                 row.solve_time, "s", f"{row.status}, max violation {row.max_violation:.1e}"

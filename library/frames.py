@@ -41,7 +41,11 @@ def transform_transition_to_world(
 
 
 def trajectory_in_world(
-    trajectory: Trajectory, column: ColumnGeometry, tray_index: int, turned: bool = False
+    trajectory: Trajectory,
+    column: ColumnGeometry,
+    tray_index: int,
+    turned: bool = False,
+    anchor: np.ndarray | None = None,
 ) -> Trajectory:
     """The trajectory played through tray ``tray_index``'s manway, base poses in the world.
 
@@ -52,6 +56,8 @@ def trajectory_in_world(
             transition: ``i`` for down from tray ``i`` to ``i + 1``, and for up from
             ``i + 1`` to ``i``).
         turned: play it in the manway frame turned by pi about z (the other long side).
+        anchor: a rigid world-to-world transform (4, 4) applied after, moving the plan onto
+            the stance the robot measures at its start (``":anchored"`` ends the frame).
 
     Returns:
         A new trajectory with ``frame == "world:tray<i>"`` (which :func:`library.save` refuses).
@@ -79,11 +85,11 @@ def trajectory_in_world(
             f"{trajectory.name}: cannot play through the manway of tray {tray_index} of "
             f"{column.source}: " + "; ".join(differences)
         )
-    return transform_trajectory(
-        trajectory,
-        transform_transition_to_world(column, tray_index, turned),
-        f"world:tray{tray_index}" + (":turned" if turned else ""),
-    )
+    transform = transform_transition_to_world(column, tray_index, turned)
+    frame = f"world:tray{tray_index}" + (":turned" if turned else "")
+    if anchor is not None:
+        transform, frame = np.asarray(anchor, dtype=float) @ transform, frame + ":anchored"
+    return transform_trajectory(trajectory, transform, frame)
 
 
 def transform_trajectory(

@@ -89,6 +89,10 @@ class RetargetConfig:
         wheel: while the wheel is on its plate, turn the arm's yaw to keep it where it
             stood (a start turned by 2 deg put it 2 cm aside, and the base brought back
             to the plan dragged it along its axle: torques over the limits for 0.09 s).
+        wheel_swing: while the wheel is off its plate, turn the arm's pitch to keep it at
+            its planned height in the world from the measured base (as ``swing`` does for
+            a foot): *down* started 2 cm behind its first knot pitched the base 3 deg
+            during the reach and put the wheel on the lower plate 1.5 cm low, 80 ms early.
     """
 
     blend: float = 0.3
@@ -99,6 +103,7 @@ class RetargetConfig:
     swing_step_max: float = 0.3
     rate_max: float = 2.0
     wheel: bool = True
+    wheel_swing: bool = True
 
     def __post_init__(self) -> None:
         if not self.blend > 0.0:
@@ -144,6 +149,9 @@ class StanceRetarget:
         self._model, self._data = model, model.createData()
         self._yaw_joint = model.getJointId("arm_yaw_joint")
         self._yaw_q = robot.joint_q_index("arm_yaw_joint")
+        self._pitch_q = robot.joint_q_index("arm_pitch_joint")
+        self._pitch_v = model.joints[model.getJointId("arm_pitch_joint")].idx_v
+        self._mixed = np.zeros(model.nq)  # the measured base with the planned joints
         self._wheel_frame = robot.frame_id(rd.WHEEL_CONTACT_FRAME)
         self.reset()
 
@@ -172,6 +180,8 @@ class StanceRetarget:
         self._wheel_offset = np.zeros(3)
         self._wheel_weight = 0.0
         self._wheel_frozen = self._wheel_applied = 0.0
+        self._pitch_mode = ""
+        self._pitch_weight = self._pitch_frozen = self._pitch_applied = 0.0
 
     def apply(self, q: np.ndarray, q_desired: np.ndarray, stance: np.ndarray, dt: float) -> None:
         """Rewrite the leg joints of ``q_desired`` (nq,) in place for measured ``q`` (nq,).
@@ -244,8 +254,45 @@ class StanceRetarget:
             q_desired[i] = planned[0] + applied[0]
             q_desired[i + 1] = planned[1] + applied[1]
             q_desired[i + 2] = planned[2] + applied[2]
+        wheel_down = bool(stance[len(self.legs)])
+        if self.config.wheel_swing:  # before the yaw's correction: it reads the plan's arm
+            self._wheel_height(q, q_desired, not wheel_down, step, dt)
         if self.config.wheel:
-            self._wheel(q, q_desired, bool(stance[len(self.legs)]), step)
+            self._wheel(q, q_desired, wheel_down, step)
+
+    def _wheel_height(
+        self, q: np.ndarray, q_desired: np.ndarray, free: bool, step: float, dt: float
+    ) -> None:
+        """Turn the arm's pitch so the wheel, while the plan has it off its plate, is at its
+        planned height in the world from the measured base: one damped least-squares step
+        on the pitch, ``j dz / (j^2 + lambda^2)``, with ``j`` the wheel's dz/dpitch."""
+        mode = "free" if free else "contact"
+        if mode != self._pitch_mode:
+            self._pitch_mode = mode
+            self._pitch_frozen = self._pitch_applied
+            self._pitch_weight = 0.0
+        w = self._pitch_weight = min(1.0, self._pitch_weight + step)
+        live = 0.0
+        if free:
+            model, data, frame = self._model, self._data, self._wheel_frame
+            pin.framesForwardKinematics(model, data, q_desired)
+            planned = float(data.oMf[frame].translation[2])
+            mixed = self._mixed
+            np.copyto(mixed, q_desired)
+            mixed[:7] = q[:7]
+            jacobian = pin.computeFrameJacobian(
+                model, data, mixed, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+            )
+            pin.updateFramePlacement(model, data, frame)
+            low = planned - float(data.oMf[frame].translation[2])
+            j = float(jacobian[2, self._pitch_v])
+            live = j * low / (j * j + self.config.swing_damping**2)
+            most = self.config.swing_step_max
+            live = min(max(live, -most), most)
+        target = self._pitch_frozen + w * (live - self._pitch_frozen)
+        most = self.config.rate_max * dt
+        self._pitch_applied += min(max(target - self._pitch_applied, -most), most)
+        q_desired[self._pitch_q] += self._pitch_applied
 
     def _wheel(self, q: np.ndarray, q_desired: np.ndarray, rolling: bool, step: float) -> None:
         """Turn the arm's yaw so the wheel, while the plan has it on its plate, stays where

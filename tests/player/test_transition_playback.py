@@ -1,7 +1,6 @@
 """PlayTrajectory: PD on the library trajectory plus its optimised torque."""
 
 import numpy as np
-import pinocchio as pin
 import pytest
 
 import library
@@ -10,6 +9,7 @@ from player.behaviours import TRANSITION_GAINS, PlaybackConfig, PlayTrajectory, 
 from player.control import JointGains
 from player.control.stance_retarget import RetargetConfig
 from player.messages import RobotState
+from player.trials import offset_configuration
 
 
 def test_on_the_trajectory_the_command_is_the_optimised_torque():
@@ -67,25 +67,24 @@ def test_a_joint_error_is_corrected_with_the_transition_gains():
 
 
 @pytest.mark.parametrize(
-    "shift, yaw, refused",
+    "offset, height, refused",
     [
-        ((0.02, -0.02, 0.0), 5.0, False),  # the corner the verification proves
-        ((0.035, 0.0, 0.0), 0.0, True),
-        ((0.0, 0.0, 0.0), 8.0, True),
-        ((0.0, 0.0, 0.05), 0.0, True),  # not on the plate the plan starts on
+        ((0.02, -0.02, 5.0), 0.0, False),  # a corner the start-offset test proves
+        ((-0.02, 0.02, -5.0), 0.0, False),
+        ((0.025, 0.0, 0.0), 0.0, True),  # forward beyond the box
+        ((0.0, -0.025, 0.0), 0.0, True),  # sideways
+        ((0.0, 0.0, 6.0), 0.0, True),  # turned
+        ((0.0, 0.0, 0.0), 0.05, True),  # not on the plate the plan starts on
     ],
 )
-def test_a_start_beyond_the_tolerance_is_refused(shift, yaw, refused):
+def test_a_start_beyond_the_tolerance_is_refused(offset, height, refused):
     robot = RobotModel()
     play = PlayTrajectory(robot, default_column(), library.load("down"), 0)
     q, v = play.initial_state()
-    q[:3] += shift
-    turn = pin.Quaternion(pin.utils.rpyToMatrix(0.0, 0.0, np.deg2rad(yaw)))
-    q[3:7] = (turn * pin.Quaternion(q[3:7])).coeffs()
-    distance, yaw_off, height = play.start_offset(q)
-    assert distance == pytest.approx(np.hypot(*shift[:2]))
-    assert yaw_off == pytest.approx(np.deg2rad(yaw))
-    assert height == pytest.approx(shift[2])
+    forward, left, yaw = offset
+    q = offset_configuration(q, (forward, left, np.deg2rad(yaw)))
+    q[2] += height
+    assert play.start_offset(q) == pytest.approx((forward, left, np.deg2rad(yaw), height))
     play.start(RobotState(0.0, q, v), 0.001)
     if refused:
         assert play.status is Status.FAILED
@@ -94,4 +93,5 @@ def test_a_start_beyond_the_tolerance_is_refused(shift, yaw, refused):
         assert play.tick(RobotState(0.0, q, v)) is None
     else:
         assert play.status is Status.RUNNING
+        assert play.trajectory.frame == "world:tray0:anchored"
         assert play.tick(RobotState(0.0, q, v)) is not None

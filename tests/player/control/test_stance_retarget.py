@@ -172,6 +172,35 @@ def test_the_wheel_is_kept_where_it_stood_across_the_arm(robot, planned):
     assert q_d[yaw] == pytest.approx(planned[yaw], abs=1e-12)
 
 
+def test_a_free_wheel_keeps_its_planned_height_from_the_measured_base(robot, planned):
+    """The measured base sags 1 cm and pitches 3 deg, the wheel off its plate: the arm
+    pitch's reference brings the wheel back near its planned height in the world; once the
+    wheel is on its plate the correction fades out (the plan's pitch is played)."""
+    pitch = robot.joint_q_index("arm_pitch_joint")
+    retarget = StanceRetarget(robot, RetargetConfig(blend=0.001, rate_max=1e9))
+    measured = planned.copy()
+    measured[2] -= 0.01
+    measured[3:7] = pin.Quaternion(pin.utils.rpyToMatrix(0.0, np.deg2rad(3.0), 0.0)).coeffs()
+    free = ALL_STANCE.copy()
+    free[4] = False
+    q_d = planned.copy()
+    retarget.apply(measured, q_d, free, 0.001)
+    reached = measured.copy()
+    reached[pitch] = q_d[pitch]
+    goal = wheel_in_world(robot, planned)[2]
+    before = abs(wheel_in_world(robot, measured)[2] - goal)
+    after = abs(wheel_in_world(robot, reached)[2] - goal)
+    assert before > 0.01 and after < 0.1 * before
+    for _ in range(3):
+        q_d = planned.copy()
+        retarget.apply(measured, q_d, ALL_STANCE, 0.001)
+    assert q_d[pitch] == pytest.approx(planned[pitch], abs=1e-12)
+    off = StanceRetarget(robot, RetargetConfig(blend=0.001, rate_max=1e9, wheel_swing=False))
+    q_d = planned.copy()
+    off.apply(measured, q_d, free, 0.001)
+    assert q_d[pitch] == planned[pitch]
+
+
 def test_no_correction_changes_faster_than_its_rate_limit(robot, planned):
     config = RetargetConfig(blend=0.001, rate_max=2.0)
     retarget = StanceRetarget(robot, config)

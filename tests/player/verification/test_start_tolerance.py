@@ -1,8 +1,10 @@
-"""A transition started off its first knot passes every verify criterion (within 2 cm in
-x and y and 5 deg in yaw), and one started beyond the tolerance refuses to move.
+"""*down* started from every corner of the start tolerance's box (2 cm forward or back,
+2 cm left or right, 5 deg either way) passes every verify criterion, and one started
+beyond the box refuses to move. (*up*: test_start_tolerance_up.py, so that the two run on
+both cores.)
 
-One physics episode per (entry, offset), run once for the module through tray 0's manway,
-judged by the same criteria as ``python -m player verify``.
+One physics episode per corner, run once for the module through tray 0's manway, judged
+by the same criteria as ``python -m player verify``.
 """
 
 from __future__ import annotations
@@ -13,42 +15,30 @@ import pytest
 from models import RobotModel, default_column
 from player.behaviours import PlaybackConfig
 from player.trials import play_transition
-from player.verification.criteria import VerifyCriteria, judge
+from tests.player.verification.start_offsets import BOX, CORNERS, corner_id, play_corners
 
 pytestmark = pytest.mark.slow
-DEG = np.pi / 180.0
-# (forward [m], left [m], yaw [rad]) in the frame of the motion's heading: the corners of
-# the box the walked approach leaves (1 cm, 2 deg), where the offsets add up
-OFFSETS = (
-    (0.01, 0.01, 2 * DEG),
-    (0.01, -0.01, -2 * DEG),
-    (-0.01, 0.01, -2 * DEG),
-    (-0.01, -0.01, 2 * DEG),
-)
-ENTRIES = ("down", "up")
 
 
 @pytest.fixture(scope="module")
 def outcomes():
-    robot, column = RobotModel(), default_column()
-    return {
-        (name, offset): play_transition(robot, column, name, 0, start_offset=offset)
-        for name in ENTRIES
-        for offset in OFFSETS
-    }
+    return play_corners("down")
 
 
-@pytest.mark.parametrize("offset", OFFSETS, ids=lambda o: f"{o[0]:+.2f},{o[1]:+.2f},{o[2]:+.2f}")
-@pytest.mark.parametrize("name", ENTRIES)
-def test_an_offset_start_passes_every_criterion(outcomes, name, offset):
-    measured, failed = judge(outcomes[(name, offset)], VerifyCriteria())
-    assert not failed, (name, offset, failed)
+def test_the_box_is_the_one_the_issue_asks_for():
+    assert (BOX.forward, BOX.left, np.rad2deg(BOX.yaw)) == pytest.approx((0.02, 0.02, 5.0))
+
+
+@pytest.mark.parametrize("offset", CORNERS, ids=corner_id)
+def test_an_offset_start_passes_every_criterion(outcomes, offset):
+    measured, failed = outcomes[offset]
+    assert not failed, (offset, failed)
     assert measured["base_from_plan"] <= 0.05
 
 
 def test_a_start_beyond_the_tolerance_does_not_move_the_robot():
     robot, column = RobotModel(), default_column()
-    bound = PlaybackConfig().start_tolerance.position
+    bound = PlaybackConfig().start_tolerance.forward
     # backwards, onto solid plate (forwards the front feet would stand over the hole)
     outcome = play_transition(robot, column, "down", 0, start_offset=(-bound - 0.01, 0.0, 0.0))
     assert "beyond the start tolerance" in outcome.fault
