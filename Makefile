@@ -27,7 +27,7 @@ mission: $(STAMP)  ## play the default simulated mission: make mission [MISSION_
 	$(PY) -m player mission $(MISSION_ARGS)
 
 test: $(STAMP)  ## run the whole test suite, slow physics cases included
-	$(PY) -m pytest
+	$(PY) -m pytest --durations=30  # the 30 slowest, so a CI log shows where its time goes
 
 test-fast: $(STAMP)  ## run the tests without the slow end-to-end cases
 	$(PY) -m pytest -m 'not slow'

@@ -33,7 +33,7 @@ import library
 from models.column import ColumnGeometry
 from models.robot_model import RobotModel, base_roll_pitch
 from models.rotations import yaw_from_xyzw
-from player.backends import MujocoBackend
+from player.backends import Backend, MujocoBackend
 from player.behaviours import PlaybackConfig, PlayTrajectory
 from player.behaviours.walk_to import WalkTo
 from player.locomotion import LocomotionStack
@@ -186,7 +186,7 @@ def plan_chain(
 
 def play_entry(
     runner: Runner,
-    backend: MujocoBackend,
+    backend: Backend,
     robot: RobotModel,
     column: ColumnGeometry,
     entry: VerifiedEntry,
@@ -194,7 +194,8 @@ def play_entry(
     criteria: VerifyCriteria | None = None,
 ) -> StageOutcome:
     """Play one cleared entry from the runner's state, measured (PlaybackMeter) and judged
-    as ``verify`` judges it."""
+    as ``verify`` judges it (on a robot, on what it measures: ``judge``'s
+    ``contacts_sensed``)."""
     criteria = criteria or VerifyCriteria()
     assert runner.state is not None
     begin = runner.state.time
@@ -218,7 +219,7 @@ def play_entry(
 
 def play_motions(
     runner: Runner,
-    backend: MujocoBackend,
+    backend: Backend,
     robot: RobotModel,
     column: ColumnGeometry,
     plan: ChainPlan,

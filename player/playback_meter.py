@@ -1,11 +1,14 @@
-"""``PlaybackMeter``: what a simulated playback of a library entry did, measured.
+"""``PlaybackMeter``: what a playback of a library entry did, measured.
 
-It watches one :class:`~player.behaviours.PlayTrajectory` in a MuJoCo episode: every tick
-the robot's contacts with the world against the entry's schedule (unplanned contacts per
-geom), every 10 ms the support margin and the feet's slip; at the end, the contacts the
-plan ends on against their plates, the tilt, the torque and the fault. Both the single
-transition harness (:func:`player.trials.play_transition`) and the chained episode
-(:mod:`player.chain`) use it, so the same numbers are judged by the same criteria.
+It watches one :class:`~player.behaviours.PlayTrajectory`: at the end, the contacts the
+plan ends on against their plates (the kinematics of the state the player runs on), the
+base's distance from the plan and its tilt, the torque demanded and the fault. In a MuJoCo
+episode also every tick the robot's contacts with the world against the entry's schedule
+(unplanned contacts per geom), and every 10 ms the support margin and the feet's slip. On
+a robot (any other backend) those three are not measured: the outcome says so
+(``contacts_sensed``), and :func:`~player.verification.criteria.judge` leaves them out.
+Both the single transition harness (:func:`player.trials.play_transition`) and the chained
+episode (:mod:`player.chain`) use it, so the same numbers are judged by the same criteria.
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ import numpy as np
 from models.column import ColumnGeometry
 from models.contact_points import contact_points_in_world
 from models.robot_model import RobotModel
-from player.backends import MujocoBackend
+from player.backends import Backend, MujocoBackend
 from player.behaviours import PlayTrajectory
 from player.behaviours.support_monitor import SupportMonitor
 from player.behaviours.transition_outcome import ContactMonitor, TransitionOutcome
@@ -31,7 +34,8 @@ class PlaybackMeter:
         robot: the model.
         column: the column.
         playback: the behaviour being played (its trajectory is in the world frame).
-        backend: the simulator (contacts are read from it).
+        backend: the backend it plays on; contacts are read from it when it is the
+            simulator (:class:`MujocoBackend`).
         start_time: [s] the episode time the playback starts at.
     """
 
@@ -40,25 +44,43 @@ class PlaybackMeter:
         robot: RobotModel,
         column: ColumnGeometry,
         playback: PlayTrajectory,
-        backend: MujocoBackend,
+        backend: Backend,
         start_time: float,
     ) -> None:
-        self.robot, self.column, self.playback, self.backend = robot, column, playback, backend
+        self.robot, self.column, self.playback = robot, column, playback
         self.plan = plan_contacts(robot, column, playback.trajectory)
-        self.contacts = ContactMonitor(
-            playback.trajectory.schedule,
-            self.plan,
-            backend.contact_geoms(),
-            start_time=start_time,
-            trajectory_start=playback.trajectory.start_time,
-        )
-        self.support = SupportMonitor(tuple(backend.contact_geoms()), start_time=start_time)
+        self.sim = backend if isinstance(backend, MujocoBackend) else None
+        self.contacts: ContactMonitor | None = None
+        self.support: SupportMonitor | None = None
+        if self.sim is not None:
+            geoms = self.sim.contact_geoms()
+            self.contacts = ContactMonitor(
+                playback.trajectory.schedule,
+                self.plan,
+                geoms,
+                start_time=start_time,
+                trajectory_start=playback.trajectory.start_time,
+            )
+            self.support = SupportMonitor(tuple(geoms), start_time=start_time)
+
+    @property
+    def contacts_sensed(self) -> bool:
+        """Whether the robot's contacts with the world are read (a simulator)."""
+        return self.sim is not None
+
+    def restart(self, time: float) -> None:
+        """Count contacts from episode time ``time`` [s] (the playback's real start)."""
+        if self.contacts is not None and self.support is not None:
+            self.contacts.start_time = self.support.start_time = time
 
     def on_tick(self, state: RobotState) -> None:
         """Record one tick (call it from the runner's ``on_tick``)."""
-        self.contacts.add(state.time, self.backend.contacts_with_world(), self.backend.dt)
+        sim = self.sim
+        if sim is None or self.contacts is None or self.support is None:
+            return
+        self.contacts.add(state.time, sim.contacts_with_world(), sim.dt)
         if self.support.due(state.time):
-            self.support.add(state.time, self.backend.support_contacts())
+            self.support.add(state.time, sim.support_contacts())
 
     def outcome(self, final: RobotState, result: RunResult) -> TransitionOutcome:
         """The measured outcome once the playback has ended in ``final``."""
@@ -73,8 +95,7 @@ class PlaybackMeter:
                 gap = abs(points[c, 2] - self.column.trays[tray].height)
                 errors[contact] = gap if on_plate else float("inf")
         feet = points[[names.index(f) for f in self.robot.foot_frames], 2]
-        support = self.support
-        return TransitionOutcome(
+        ended = dict(
             final_q=final.q.copy(),
             planned_final_q=self.playback.trajectory.q[-1].copy(),
             feet_heights=np.array(feet),
@@ -82,9 +103,17 @@ class PlaybackMeter:
             max_torque_ratio=result.max_torque_ratio,
             time_over_torque_limit=result.time_over_torque_limit,
             max_joint_error=self.playback.max_joint_error,
-            unscheduled_contacts=dict(self.contacts.unscheduled),
-            first_unscheduled=dict(self.contacts.first_unscheduled),
             fault=fault,
+        )
+        contacts, support = self.contacts, self.support
+        if contacts is None or support is None:  # a robot: not measured
+            return TransitionOutcome(
+                **ended, unscheduled_contacts={}, first_unscheduled={}, contacts_sensed=False
+            )
+        return TransitionOutcome(
+            **ended,
+            unscheduled_contacts=dict(contacts.unscheduled),
+            first_unscheduled=dict(contacts.first_unscheduled),
             support_margin=support.margin,
             support_margin_time=support.margin_time,
             support_margin_contacts=support.margin_contacts,

@@ -81,7 +81,7 @@ def play_transition(
         try:
             q0, v0 = playback.initial_state()
             state = runner.adopt(backend.set_state(offset_configuration(q0, start_offset), v0))
-            meter.contacts.start_time = meter.support.start_time = state.time
+            meter.restart(state.time)
             runner.event(state.time, "transition start", name=trajectory.name, tray=tray_index)
             if unverified:
                 runner.event(state.time, "unverified entry used", text_detail=unverified)

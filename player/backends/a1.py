@@ -18,6 +18,10 @@ keeps the newest valid packet; everything else is counted in :attr:`A1Backend.li
   again, its ``time`` not advanced (the "no new packet" convention of
   :class:`~player.backends.safety_layer.SafetyLayer`, which latches damping after
   ``stale_ticks`` of them).
+- the arm: a numbered reading (``ArmReading.sequence`` > 0) that did not advance since the
+  last step counts in ``arm_stale``; ``arm_stale_steps`` such steps in a row raise a
+  :class:`~player.exceptions.SensorError` naming the bus (the safety layer then latches
+  damping): the legs' packets alone must not keep a blind arm under command.
 
 The :class:`~player.messages.Measurement` holds only what the robot measures
 (``true_state=None``): encoders and ``tauEst`` in the model's joint order, the IMU with its
@@ -65,9 +69,16 @@ from player.backends.a1_codec import (
 )
 from player.backends.a1_remote import EMERGENCY_STOP_BUTTONS, button_mask, buttons_held
 from player.backends.arm_bus import N_ARM_JOINTS, ArmBus, ArmReading
-from player.backends.base import DAMPING, Backend, check_command_shape, check_finite
-from player.exceptions import BackendError
-from player.messages import MOTOR_COMMAND_FIELDS, ImuReading, Measurement, MotorCommand
+from player.backends.base import (
+    DAMPING,
+    Backend,
+    check_command_shape,
+    check_finite,
+    describe_bad_command,
+)
+from player.backends.safety_limits import STALE_TICKS
+from player.exceptions import BackendError, SensorError
+from player.messages import ImuReading, Measurement, MotorCommand
 
 TICK_PERIOD = 1e-6  # [s] per count of LowState.tick: comm.h says "(unit: us)"; unconfirmed
 TICK_WRAP = 1 << 32  # the tick is a u32: it wraps every 4295 s at 1 us
@@ -126,6 +137,9 @@ class A1BackendConfig:
         emergency_stop_buttons: the remote's buttons that, held together, are the
             emergency stop (``Measurement.operator_stop``; names of
             :data:`~player.backends.a1_remote.BUTTONS`).
+        arm_stale_steps: steps in a row whose arm reading did not advance (a numbered bus)
+            before the step raises (:data:`~player.backends.safety_limits.STALE_TICKS`,
+            as for the legs' state).
         pace: send each command at the next slot of a ``dt`` grid of the wall clock, so
             the loop runs at the robot's rate however fast the controller is (``None``:
             on for the A1, off for a loopback emulator, whose physics is stepped by the
@@ -142,6 +156,7 @@ class A1BackendConfig:
     tick_period: float = TICK_PERIOD
     foot_force_scale: float = FOOT_FORCE_SCALE
     emergency_stop_buttons: tuple[str, ...] = EMERGENCY_STOP_BUTTONS
+    arm_stale_steps: int = STALE_TICKS
     pace: bool | None = None
 
     def __post_init__(self) -> None:
@@ -149,6 +164,10 @@ class A1BackendConfig:
         if not self.emergency_stop_buttons:
             raise ValueError("A1BackendConfig.emergency_stop_buttons must name a button")
         button_mask(self.emergency_stop_buttons)  # raises on an unknown name
+        if self.arm_stale_steps < 1:
+            raise ValueError(
+                f"A1BackendConfig.arm_stale_steps must be >= 1, got {self.arm_stale_steps}"
+            )
         for name in ("dt", "receive_timeout", "reset_timeout", "tick_period"):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"A1BackendConfig.{name} must be > 0, got {getattr(self, name)}")
@@ -167,6 +186,7 @@ class LinkCounters:
         superseded: valid fresh states overtaken by a newer one in the same drain.
         missed_states: robot periods skipped between two accepted states.
         timeouts: steps (and damps) with no fresh state within ``receive_timeout``.
+        arm_stale: steps whose (numbered) arm reading had not advanced since the last.
         late_sends: paced steps that came more than half a period after their slot (the
             loop fell behind the robot's clock; the next slot restarts from now).
     """
@@ -179,6 +199,7 @@ class LinkCounters:
     superseded: int = 0
     missed_states: int = 0
     timeouts: int = 0
+    arm_stale: int = 0
     late_sends: int = 0
 
 
@@ -229,6 +250,8 @@ class A1Backend(Backend):
         self._last: Measurement | None = None
         self._last_tick = 0
         self._elapsed = 0  # robot ticks since reset
+        self._arm_sequence = 0  # of the last arm reading used
+        self._arm_stale = 0  # steps in a row it did not advance
         loopback = ipaddress.ip_address(config.robot_address).is_loopback
         self.pace = (not loopback) if config.pace is None else config.pace
         self._clock, self._sleep = clock, sleep
@@ -270,6 +293,7 @@ class A1Backend(Backend):
         if arm is None:
             raise BackendError(f"A1Backend.reset: the arm did not answer within {timeout:g} s")
         self.link.accepted += 1
+        self._arm_sequence, self._arm_stale = arm.sequence, 0
         self._elapsed = 0
         self._last_tick = state.tick
         self._last = self._measurement(state, arm, 0.0)
@@ -301,6 +325,7 @@ class A1Backend(Backend):
         arm = self.arm.read()
         if arm is None:  # pragma: no cover - reset had a reading
             raise BackendError("A1Backend.step: the arm bus lost its reading")
+        self._check_arm_fresh(arm)
         self.link.accepted += 1
         steps = (state.tick - self._last_tick) % TICK_WRAP
         self._last_tick = state.tick
@@ -309,6 +334,23 @@ class A1Backend(Backend):
             self.link.missed_states += round(steps / self._period_ticks) - 1
         self._last = self._measurement(state, arm, self._elapsed * self.config.tick_period)
         return self._last
+
+    def _check_arm_fresh(self, arm: ArmReading) -> None:
+        """Count a numbered arm reading that did not advance; raise after
+        ``arm_stale_steps`` in a row."""
+        if arm.sequence == 0:  # the bus does not number its replies
+            return
+        if arm.sequence != self._arm_sequence:
+            self._arm_sequence, self._arm_stale = arm.sequence, 0
+            return
+        self.link.arm_stale += 1
+        self._arm_stale += 1
+        if self._arm_stale >= self.config.arm_stale_steps:
+            raise SensorError(
+                f"A1Backend: the arm bus ({type(self.arm).__name__}) gave no fresh reading for "
+                f"{self._arm_stale} steps (reply {arm.sequence} repeated): its motors may not "
+                f"be answering"
+            )
 
     def damp(self) -> Measurement:
         """Pure damping for one period: kp 0, dq 0, tau 0, kd ``config.damping``."""
@@ -445,13 +487,7 @@ class A1Backend(Backend):
         np.abs(fields, out=self._magnitude)
         if float(self._magnitude.max()) <= _FLOAT32_MAX:  # False for a NaN too
             return
-        for name, magnitude in zip(MOTOR_COMMAND_FIELDS, self._magnitude, strict=True):
-            bad = np.flatnonzero(~(magnitude <= _FLOAT32_MAX))
-            if bad.size:
-                value = getattr(command, name)[bad[0]]
-                raise BackendError(
-                    f"motor command {name}[{bad[0]}] is {value}: not a finite float32; nothing sent"
-                )
+        raise BackendError(describe_bad_command(fields, "not a finite float32", _FLOAT32_MAX))
 
     def _rejects_text(self) -> str:
         rejected = {k: v for k, v in self.link.rejected.items() if v}

@@ -25,8 +25,11 @@ actuator frames over RS-485, through pyserial); here are the interface and the f
   ===========  =====  ====================================================================
 
 As on an RS-485 bus, where a motor answers the frame sent to it, a state comes only after
-a command or a query. The freshness of the arm's readings is not checked yet (the real
-bus will say how its replies are numbered).
+a command or a query. A bus numbers its readings (``ArmReading.sequence``) so that
+:class:`~player.backends.a1.A1Backend` can tell a fresh one from a repeat: a reading that
+stops advancing for ``A1BackendConfig.arm_stale_steps`` steps is a ``SensorError``.
+:class:`~player.backends.unitree_motor_bus.UnitreeArmBus` counts its complete exchanges
+(a reply missing from any motor leaves the last reading, not advanced).
 """
 
 from __future__ import annotations

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import abc
 import math
+import sys
 from typing import Self
 
 import numpy as np
@@ -76,6 +77,20 @@ def check_finite(*named: tuple[str, np.ndarray]) -> None:
         if bad.any():
             index = int(np.flatnonzero(bad)[0])
             raise SensorError(f"sensor value {name}[{index}] is {vector[index]}: not finite")
+
+
+def describe_bad_command(
+    fields: np.ndarray, what: str = "not finite", bound: float = sys.float_info.max
+) -> str:
+    """Name the first entry of a command's fields (5, n) (rows in
+    :data:`~player.messages.MOTOR_COMMAND_FIELDS` order) whose magnitude is NaN or over
+    ``bound``: ``"motor command kd[3] is nan: <what>; nothing sent"``. Called only once a
+    cheap test has failed (it allocates)."""
+    for name, row in zip(MOTOR_COMMAND_FIELDS, fields, strict=True):
+        bad = np.flatnonzero(~(np.abs(row) <= bound))
+        if bad.size:
+            return f"motor command {name}[{bad[0]}] is {row[bad[0]]}: {what}; nothing sent"
+    return f"motor command is {what}; nothing sent"
 
 
 def check_command_shape(command: MotorCommand, n: int) -> None:

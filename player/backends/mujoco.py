@@ -25,7 +25,13 @@ from models.column import ColumnGeometry
 from models.mujoco_scene import ROOT_JOINT, build_scene, contact_geom_names
 from models.robot_model import RobotModel
 from models.state_conversion import StateConversion
-from player.backends.base import DAMPING, check_command_shape, check_finite, check_state
+from player.backends.base import (
+    DAMPING,
+    check_command_shape,
+    check_finite,
+    check_state,
+    describe_bad_command,
+)
 from player.backends.imu_noise import ImuNoiseConfig, ImuNoiseModel
 from player.backends.mujoco_camera import MujocoDepthCamera
 from player.backends.simulation import SimulationBackend
@@ -167,14 +173,12 @@ class MujocoBackend(SimulationBackend):
 
     def _check(self, command: MotorCommand) -> None:
         check_command_shape(command, self._n)
-        for name in MOTOR_COMMAND_FIELDS:
-            array = getattr(command, name)
-            # A sum is finite only if every entry is (the cheap test; exact one if it fails).
-            if not math.isfinite(float(array.sum())) and not np.all(np.isfinite(array)):
-                bad = int(np.flatnonzero(~np.isfinite(array))[0])
-                raise BackendError(
-                    f"motor command {name}[{bad}] is {array[bad]}: {self._n} finite values needed"
-                )
+        # A sum is finite only if every entry is (the cheap test; the exact one if it fails).
+        if all(math.isfinite(float(getattr(command, n).sum())) for n in MOTOR_COMMAND_FIELDS):
+            return
+        fields = np.array([getattr(command, name) for name in MOTOR_COMMAND_FIELDS])
+        if not np.all(np.isfinite(fields)):
+            raise BackendError(describe_bad_command(fields, f"{self._n} finite values needed"))
 
     # ------------------------------------------------------------------- measurement
     def true_state(self) -> RobotState:

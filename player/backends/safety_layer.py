@@ -87,7 +87,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from models.robot_model import RobotModel
-from player.backends.base import Backend, check_command_shape
+from player.backends.base import Backend, check_command_shape, describe_bad_command
 from player.backends.camera import DepthCamera
 from player.backends.safety_limits import FIELDS, CommandBounds, SafetyLimits, command_bounds
 from player.exceptions import BackendError, SensorError
@@ -391,7 +391,7 @@ class SafetyLayer(Backend):
         flat = self._raw_flat
         if not math.isfinite(flat.dot(flat)):  # finite iff every entry is (and < 1e154)
             self.faults["bad_command"] += 1
-            raise BackendError(self._describe_bad_command())
+            raise BackendError(describe_bad_command(self._raw, bound=_HUGE))
         np.maximum(raw, self._lower, out=out)
         np.minimum(out, self._upper, out=out)
         if np.count_nonzero(np.not_equal(raw, out, out=self._mask)):
@@ -447,14 +447,6 @@ class SafetyLayer(Backend):
                 max_power=self._max_power,
                 ticks=self.power_limited_ticks,
             )
-
-    def _describe_bad_command(self) -> str:
-        for row, name in enumerate(FIELDS):
-            bad = np.flatnonzero(~(np.abs(self._raw[row]) < _HUGE))
-            if bad.size:
-                value = self._raw[row, bad[0]]
-                return f"motor command {name}[{bad[0]}] is {value}: not finite; nothing sent"
-        return "motor command is not finite; nothing sent"
 
     # ----------------------------------------------------------- the measurements
     def _damp_inner(self) -> Measurement:

@@ -115,6 +115,9 @@ class TransitionOutcome:
         foot_slip: support name (foot or wheel) -> [m] its largest horizontal travel in one
             stance.
         foot_slip_time: support name -> [s] from the first knot, when it was reached.
+        contacts_sensed: whether the robot's contacts with the world were sensed (a
+            simulator's contact list); ``False`` on a robot, where the unscheduled
+            contacts, the support margin and the slip are not measured (and not judged).
     """
 
     final_q: np.ndarray
@@ -132,6 +135,7 @@ class TransitionOutcome:
     support_margin_contacts: int = 0
     foot_slip: dict[str, float] = field(default_factory=dict)
     foot_slip_time: dict[str, float] = field(default_factory=dict)
+    contacts_sensed: bool = True
 
     @property
     def base_error(self) -> float:

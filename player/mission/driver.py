@@ -585,24 +585,24 @@ class MissionDriver:
 
     def _play(self, plan: ChainPlan, stage: int) -> str:
         entry, playback = plan.entries[stage], plan.playbacks[stage]
-        backend = self.backend
-        if not isinstance(backend, MujocoBackend):  # play_mission refuses such missions
-            raise TypeError(f"{entry.trajectory.name}: judging a library motion needs MuJoCo")
         self.playback = playback
         try:
             outcome: StageOutcome = play_entry(
-                self.runner, backend, self.robot, self.column, entry, playback, self.criteria
+                self.runner, self.backend, self.robot, self.column, entry, playback, self.criteria
             )
         finally:
             self.playback = None
         self._record_estimate(f"after {outcome.name}")
+        measured = outcome.measured
         self.result.transitions.append(
             {
                 "name": outcome.name,
                 "tray": plan.tray,
                 "turned": entry.turned,
                 "success": outcome.ok,
-                "measured": outcome.measured,
+                "measured": measured,  # NaN (null in the summary): not measured, on a robot
+                "not_measured": sorted(k for k, v in measured.items() if math.isnan(v)),
+                "contacts_sensed": isinstance(self.backend, MujocoBackend),
                 "failures": outcome.failures,
                 "start": outcome.start_time,
                 "end": outcome.end_time,

@@ -104,23 +104,19 @@ def play_mission(
     robot stands where the mission's start pose says (nothing is placed), the safety
     layer's watchdog keeps the loop's deadline unless the robot is a lockstep emulator on
     loopback, and the safety figures are judged on ``truth`` (an emulator's simulator,
-    in-process) or else on the estimate. Its transitions are not played yet: their verdict
-    needs contact sensing only a simulator has (:mod:`player.playback_meter`).
+    in-process) or else on the estimate. Its library motions are judged on what the robot
+    measures (:mod:`player.playback_meter`): the end contacts, base and tilt from the
+    estimate, the torque demanded, the faults; the unscheduled contacts, the support
+    margin and the slip are not measured there (each transition's record names them).
 
     Raises:
         library.LibraryError, HeadingError, ValueError: an entry is missing, corrupt,
             unverified (unless allowed) or does not fit, or a robot mission is asked
-            without the estimator or with a transition; raised before the robot moves.
+            without the estimator or its camera; raised before the robot moves.
     """
     if robot_backend is not None:
         if not estimator:
             raise ValueError("a mission on the robot runs on the estimator (--estimator)")
-        if mission.crossings():
-            raise ValueError(
-                "a mission on the robot cannot play transitions yet: their criteria need "
-                "contact sensing that only the simulator has (player/playback_meter.py); "
-                "give it one tray"
-            )
         if robot_backend.depth_camera is None:
             raise ValueError("a mission on the robot needs its depth camera")
     out.mkdir(parents=True, exist_ok=True)

@@ -7,6 +7,9 @@ from dataclasses import dataclass
 
 from player.behaviours.transition_outcome import TransitionOutcome
 
+# Measured only with a simulator's contact list (TransitionOutcome.contacts_sensed): on a
+# robot they are NaN in the measured values and left out of the verdict.
+CONTACT_SENSED = ("unscheduled_contact", "support_margin", "foot_slip")
 # Quasi-static contact sequences (legs stepping one at a time, the wheel as a fifth
 # support): judged on their support margin and foot slip too. A transition legitimately
 # leaves the support polygon while the wheel and boom hold it, so for transitions both are
@@ -38,6 +41,9 @@ def judge(
         kind: the entry's ``metadata.kind``; support margin and foot slip bind only
             entries of :data:`SUPPORT_KINDS` (they are measured for every entry; ``""``
             is judged as a transition).
+
+    An outcome whose contacts were not sensed (a robot: ``contacts_sensed`` False) has the
+    criteria of :data:`CONTACT_SENSED` NaN ("not measured") and judged on the rest.
     """
     roll, pitch = outcome.roll_pitch
     worst_contact = max(outcome.contact_errors.values(), default=math.inf)
@@ -65,6 +71,11 @@ def judge(
     support = kind in SUPPORT_KINDS
     if support:
         upper.append(("foot_slip", criteria.foot_slip))
+    if not outcome.contacts_sensed:
+        for name in CONTACT_SENSED:
+            measured[name] = math.nan
+        upper = [(name, bound) for name, bound in upper if name not in CONTACT_SENSED]
+        support = False
     failed = []
     for name, bound in upper:
         if not measured[name] <= bound:

@@ -93,18 +93,23 @@ def low_state(tick: int, **fields) -> LowState:
     return replace(LowState.zeros(), tick=tick % TICK_WRAP, **fields)
 
 
-@pytest.fixture
-def link(robot):
-    """A backend (with an in-process arm) facing a scripted robot socket."""
-    fake, arm = FakeRobot(), LoopbackArmBus()
-    config = A1BackendConfig(
+def scripted_config(fake: FakeRobot, **changes) -> A1BackendConfig:
+    """The backend's config facing the scripted robot ``fake`` (short timeouts)."""
+    fields = dict(
         robot_address="127.0.0.1",
         robot_port=fake.port,
         local_port=0,
         receive_timeout=0.01,
         reset_timeout=0.1,
     )
-    backend = A1Backend(robot, arm, config)
+    return A1BackendConfig(**(fields | changes))
+
+
+@pytest.fixture
+def link(robot):
+    """A backend (with an in-process arm) facing a scripted robot socket."""
+    fake, arm = FakeRobot(), LoopbackArmBus()
+    backend = A1Backend(robot, arm, scripted_config(fake))
     fake.backend_address = backend.local_address
     arm.publish(np.full(4, 0.1), np.full(4, 0.2), np.full(4, 0.3))
     yield backend, fake, arm
@@ -253,6 +258,50 @@ def test_a_non_finite_reading_is_a_sensor_error_by_name(link):
     fake.send(encode_low_state(low_state(2 * PERIOD, imu_gyroscope=gyro)))
     with pytest.raises(SensorError, match=r"imu.angular_velocity\[1\] is nan"):
         backend.step(MotorCommand.zeros(16))
+
+
+def test_an_arm_reading_that_stops_advancing_is_a_sensor_error_and_latches_damping(robot):
+    """The legs' states keep coming, but the arm bus repeats its numbered reply: after
+    ``arm_stale_steps`` steps the backend raises naming the arm bus, and the safety layer
+    above it latches damping; an unnumbered bus (sequence 0) is not judged."""
+    fake, arm = FakeRobot(), LoopbackArmBus()
+    config = scripted_config(fake, arm_stale_steps=3)
+    reading = (np.zeros(4), np.zeros(4), np.zeros(4))
+    with A1Backend(robot, arm, config) as backend:
+        fake.backend_address = backend.local_address
+        layer = SafetyLayer(backend, robot, SafetyLimits(deadline=math.inf))
+        arm.publish(*reading, sequence=7)
+        fake.send(encode_low_state(low_state(PERIOD)))
+        layer.reset()
+        tick = PERIOD
+        for sequence in (8, 9):  # advancing: fine
+            arm.publish(*reading, sequence=sequence)
+            tick += PERIOD
+            fake.send(encode_low_state(low_state(tick)))
+            layer.step(MotorCommand.zeros(16))
+        for n in (1, 2):  # reply 9 again, twice: counted, still running
+            tick += PERIOD
+            fake.send(encode_low_state(low_state(tick)))
+            layer.step(MotorCommand.zeros(16))
+            assert backend.link.arm_stale == n
+        tick += PERIOD
+        fake.send(encode_low_state(low_state(tick)))
+        with pytest.raises(SensorError, match=r"arm bus \(LoopbackArmBus\).*3 steps.*reply 9"):
+            layer.step(MotorCommand.zeros(16))
+        assert layer.damping_latched
+        assert layer.faults["sensor_error"] == 1
+    fake.close()
+    fake, arm = FakeRobot(), LoopbackArmBus()
+    with A1Backend(robot, arm, replace(config, robot_port=fake.port)) as backend:
+        fake.backend_address = backend.local_address
+        arm.publish(*reading)  # unnumbered
+        fake.send(encode_low_state(low_state(PERIOD)))
+        backend.reset()
+        for k in range(2, 8):
+            fake.send(encode_low_state(low_state(k * PERIOD)))
+            backend.step(MotorCommand.zeros(16))
+        assert backend.link.arm_stale == 0
+    fake.close()
 
 
 def test_damp_sends_pure_damping(link):

@@ -1,15 +1,20 @@
 """A mission on the robot's backend: ``A1Backend`` over loopback UDP to the MuJoCo emulator
 (its arm bus, its depth camera over TCP), on the estimator, through the safety layer; the
-emulator's simulator, in this process, only judges. One episode: tray 0's search, one
-inspection waypoint, the safe location. And the refusals of ``mission --backend a1``."""
+emulator's simulator, in this process, only judges. One episode through one manway: tray
+0's search, the walk to the transition-ready spot, ``pre_down``, ``down`` and
+``post_down`` judged on what the robot measures, tray 1's search, the safe location there.
+And the refusals of ``mission --backend a1``."""
 
 import math
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from models import RobotModel, default_column
+from models.contact_points import contact_points_in_world
+from models.robot_model import base_roll_pitch
 from player.backends.a1 import A1Backend, A1BackendConfig
 from player.backends.a1_emulator import A1Emulator, EmulatorConfig
 from player.backends.arm_bus import EmulatorArmBus
@@ -19,22 +24,23 @@ from player.mission.mission_file import load_mission
 from player.mission.run import play_mission
 from tests.player.mission.mission_runs import write_mission
 
-pytestmark = pytest.mark.longest  # a 2-minute episode through the link: scheduled first
+pytestmark = pytest.mark.longest  # a 5-minute episode through the link: scheduled first
 
-ONE_TRAY = """
+ONE_CROSSING = """
 direction = "down"
 start_pose = ["-22 in", "0 in", "0 deg"]
 safe_location = [0.75, 0.0]
 [[inspect]]
 tray = 0
-waypoints = [[0.50, -0.25]]
+[[inspect]]
+tray = 1
 """
 
 
 @pytest.fixture(scope="module")
 def episode(tmp_path_factory):
     folder = tmp_path_factory.mktemp("robot")
-    mission = load_mission(write_mission(folder / "one_tray.toml", ONE_TRAY))
+    mission = load_mission(write_mission(folder / "one_crossing.toml", ONE_CROSSING))
     column, robot = default_column(), RobotModel()
     with A1Emulator(column, robot, EmulatorConfig(port=0)) as emulator:
         host, port = emulator.address
@@ -50,16 +56,17 @@ def episode(tmp_path_factory):
             mission, column, folder / "run", "library/data", seed=0, estimator=True,
             robot_backend=backend, truth=emulator.sim.true_state,
         )  # fmt: skip
+        truth = emulator.sim.true_state()  # where the robot really stands at the end
         emulator.stop()
         served = emulator.counters
         frames = emulator.camera.frames_served
         error = emulator.error
-    return outcome, served, frames, error, backend
+    return outcome, served, frames, error, backend, truth
 
 
 @pytest.mark.slow
 def test_the_mission_completes_on_the_robots_backend_safe_by_the_simulators_truth(episode):
-    outcome, served, frames, error, backend = episode
+    outcome, served, frames, error, backend, _ = episode
     summary = outcome.summary
     assert error is None
     assert summary["success"], summary["halted"]
@@ -68,12 +75,46 @@ def test_the_mission_completes_on_the_robots_backend_safe_by_the_simulators_trut
     assert summary["unsafe_footholds"] == 0 and not summary["fell"]
     assert all(w["distance"] < 0.05 for w in summary["waypoints"])
     assert summary["safety_layer"]["faults"] == {}
+    assert backend.link.arm_stale < 20  # the arm's replies kept coming
     # every period crossed the link, and the camera's frames came over TCP
     assert served.commands == backend.link.sent and backend.link.timeouts == 0
     assert frames > 100
     fixes = [e for e in summary["estimation"] if e["label"] == "after manway fix"]
     assert fixes and all(f["position_error"] < 0.01 for f in fixes)
     assert math.isfinite(summary["sim_time_s"]) and summary["sim_time_s"] > 30.0
+
+
+@pytest.mark.slow
+def test_the_crossing_is_judged_on_what_the_robot_measures(episode):
+    """Each library motion passed the criteria the robot can measure (end contacts, base
+    and tilt from the estimate; the torque demanded; no fault); the three that need a
+    simulator's contact list are named as not measured, not passed."""
+    summary = episode[0].summary
+    names = [t["name"] for t in summary["transitions"]]
+    assert names == ["pre_down", "down", "post_down"]
+    for record in summary["transitions"]:
+        assert record["success"], record
+        assert record["contacts_sensed"] is False
+        assert record["not_measured"] == ["foot_slip", "support_margin", "unscheduled_contact"]
+        assert all(record["measured"][k] is None for k in record["not_measured"])
+        measured = record["measured"]
+        assert measured["contact_on_plate"] <= 0.01 and measured["base_from_plan"] <= 0.05
+        assert measured["tilt"] <= 0.2 and measured["time_over_torque_limit"] <= 0.005
+
+
+@pytest.mark.slow
+def test_the_robot_really_stands_on_the_lower_tray_at_the_end(episode):
+    """Judged on the emulator's simulator, which the player never saw: all four feet on
+    tray 1's plate, the base upright, and the estimate where the robot is."""
+    outcome, *_, truth = episode
+    column, robot = default_column(), RobotModel()
+    feet = contact_points_in_world(robot, truth.q, robot.foot_frames)
+    assert np.all(np.abs(feet[:, 2] - column.trays[1].height) < 0.01), feet[:, 2]
+    assert all(column.is_on_plate(1, foot[:2]) for foot in feet)
+    roll, pitch = base_roll_pitch(truth.q)
+    assert max(abs(roll), abs(pitch)) < 0.1
+    assert outcome.summary["states"][-1]["tray"] == 1
+    assert outcome.summary["trays_inspected"] == [0, 1]
 
 
 def _mission(*args: str) -> subprocess.CompletedProcess:
@@ -108,11 +149,11 @@ def test_a_robot_mission_that_cannot_be_played_is_refused_before_anything_moves(
     assert message in done.stderr and "Traceback" not in done.stderr
 
 
-def test_a_robot_mission_with_a_transition_or_without_the_estimator_is_refused(tmp_path):
+def test_a_robot_mission_without_the_estimator_or_its_camera_is_refused(tmp_path):
     robot = RobotModel()
     backend = MockBackend(robot, robot.standing_configuration(), truth=False)
-    mission = load_mission("missions/default.toml")  # three trays: two crossings
-    with pytest.raises(ValueError, match="cannot play transitions yet"):
+    mission = load_mission("missions/default.toml")
+    with pytest.raises(ValueError, match="needs its depth camera"):
         play_mission(mission, default_column(), tmp_path, "library/data", estimator=True,
                      robot_backend=backend)  # fmt: skip
     with pytest.raises(ValueError, match="runs on the estimator"):

@@ -17,9 +17,12 @@ from tests.player.mission.mission_runs import Run, run_mission, write_mission
 pytestmark = pytest.mark.slow
 
 WAYPOINT_TOLERANCE = 0.05  # [m]
-MANWAYS = {  # yaw [deg] -> centre [in]: other than the default 90 deg at (10, 0)
+# yaw [deg] -> centre [in]: the two ends of the yaws the mission validation accepts (60 to
+# 105 deg), beside the default 90 deg at (10, 0) that every other mission test plays. (75 deg
+# at (10, 2) in passed too, until session 13; it was dropped to keep `make test` inside CI's
+# 30 minutes when the robot-backend mission grew a crossing.)
+MANWAYS = {
     60: (11.0, 1.0),
-    75: (10.0, 2.0),
     105: (11.0, -1.0),
 }
 

@@ -186,3 +186,29 @@ def test_verify_plays_a_pre_motion_at_every_tray_and_records_its_support_verdict
     assert "margin   slip  verdict" in out
     rows = [line for line in out.splitlines() if line.startswith("pre_down")]
     assert len(rows) == 2 and all("  0.4cm 12.3mm  FAIL: foot_slip" in row for row in rows)
+
+
+@pytest.mark.parametrize("kind", ["transition_down", "pre_motion"])
+def test_on_a_robot_the_contact_criteria_are_not_measured_and_the_rest_still_judged(kind):
+    """Without a simulator's contact list (``contacts_sensed`` False): unscheduled contacts,
+    support margin and slip are NaN, none of them fails the verdict (not measured, not
+    passed); the end contacts, base, tilt, torque and faults still do."""
+    blind = dict(
+        contacts_sensed=False,
+        unscheduled_contacts={},
+        support_margin=-math.inf,
+        foot_slip={},
+    )
+    measured, failed = judge(outcome(**blind), kind=kind)
+    assert failed == []
+    for name in ("unscheduled_contact", "support_margin", "foot_slip"):
+        assert math.isnan(measured[name]), name
+    tilted = outcome(**blind)
+    tilted.final_q[3:7] = [np.sin(0.15), 0.0, 0.0, np.cos(0.15)]  # 0.3 rad of roll
+    _, failed = judge(tilted, kind=kind)
+    assert [f.split(":")[0] for f in failed] == ["tilt"]
+    _, failed = judge(outcome(**blind, time_over_torque_limit=0.01, fault="x"), kind=kind)
+    assert [f.split(":")[0] for f in failed] == ["time_over_torque_limit", "fault"]
+    # the same outcome with its contacts sensed fails on them
+    _, failed = judge(outcome(support_margin=-math.inf, foot_slip={"FL_foot": 0.05}), kind=kind)
+    assert any(f.startswith("support_margin") for f in failed) == (kind == "pre_motion")
