@@ -8,12 +8,12 @@ the build plus verify time, or the build's refusal (a spacing outside
 
 from __future__ import annotations
 
-import dataclasses
 import tempfile
 import time
 from pathlib import Path
 
-from models import INCH, RobotModel, default_column
+from models import RobotModel
+from models.column import DEFAULT_COLUMN_FILE, load_column
 from player.verification.verify import verify_library
 from trajopt.build import build_library
 from trajopt.exceptions import TrajoptError
@@ -25,15 +25,27 @@ def _figure(value: float, unit: str, note: str) -> dict:
     return {"value": float(value), "unit": unit, "note": note}
 
 
+def _column_file(folder: Path, inches: float) -> Path:
+    """The default column file with its tray spacing set to ``inches`` (as a user writes
+    one for ``make library COLUMN=FILE``; every tray's height follows from it)."""
+    text = DEFAULT_COLUMN_FILE.read_text()
+    default = 'tray_spacing = "22 in"'
+    if default not in text:
+        raise RuntimeError(f"{DEFAULT_COLUMN_FILE} no longer says {default}")
+    path = folder / f"column_{inches:.0f}in.toml"
+    path.write_text(text.replace(default, f'tray_spacing = "{inches:g} in"'))
+    return path
+
+
 def run() -> dict[str, dict]:
     figures: dict[str, dict] = {}
     robot = RobotModel()
     for inches in SPACINGS:
-        column = dataclasses.replace(default_column(), tray_spacing=inches * INCH)
         tag = f"spacing_{inches:.0f}in"
         start = time.perf_counter()
         with tempfile.TemporaryDirectory() as folder:
-            directory = Path(folder)
+            directory = Path(folder) / "library"
+            column = load_column(_column_file(Path(folder), inches))
             try:
                 rows, _ = build_library(column, directory)
             except TrajoptError as error:
