@@ -1,9 +1,15 @@
 """A mission on the robot's backend: ``A1Backend`` over loopback UDP to the MuJoCo emulator
 (its arm bus, its depth camera over TCP), on the estimator, through the safety layer; the
 emulator's simulator, in this process, only judges. One episode through one manway: tray
-0's search, the walk to the transition-ready spot, ``pre_down``, ``down`` and
-``post_down`` judged on what the robot measures, tray 1's search, the safe location there.
-And the refusals of ``mission --backend a1``."""
+0's search, an inspection waypoint, the manway fix at the manway, the walk to the
+transition-ready spot, ``pre_down``, ``down`` and ``post_down`` judged on what the robot
+measures, tray 1's search, the safe location there. And the refusals of ``mission
+--backend a1``.
+
+The episode is also the state estimator's end-to-end evidence (it was
+``test_estimator_mission.py``'s, on the simulator backend with ``--estimator``, until
+session 13): the emulator's simulation is the same measured-only MuJoCo
+(``MujocoBackendConfig.measured_only``), behind the A1's link."""
 
 import math
 import subprocess
@@ -20,6 +26,7 @@ from player.backends.a1_emulator import A1Emulator, EmulatorConfig
 from player.backends.arm_bus import EmulatorArmBus
 from player.backends.emulator_camera import EmulatorDepthCamera
 from player.backends.mock import MockBackend
+from player.logging import read_log, topics
 from player.mission.mission_file import load_mission
 from player.mission.run import play_mission
 from tests.player.mission.mission_runs import write_mission
@@ -32,6 +39,7 @@ start_pose = ["-22 in", "0 in", "0 deg"]
 safe_location = [0.75, 0.0]
 [[inspect]]
 tray = 0
+waypoints = [[0.50, -0.25]]
 [[inspect]]
 tray = 1
 """
@@ -82,6 +90,63 @@ def test_the_mission_completes_on_the_robots_backend_safe_by_the_simulators_trut
     fixes = [e for e in summary["estimation"] if e["label"] == "after manway fix"]
     assert fixes and all(f["position_error"] < 0.01 for f in fixes)
     assert math.isfinite(summary["sim_time_s"]) and summary["sim_time_s"] > 30.0
+
+
+def _errors(summary, prefix):
+    return [e for e in summary["estimation"] if e["label"].startswith(prefix)]
+
+
+@pytest.mark.slow
+def test_the_waypoint_is_reached_with_the_estimate_within_2_cm_and_1_deg(episode):
+    waypoints = _errors(episode[0].summary, "waypoint")
+    assert len(waypoints) == 1
+    for error in waypoints:
+        assert error["position_error"] < 0.02, error
+        assert error["yaw_error"] < math.radians(1.0), error
+
+
+@pytest.mark.slow
+def test_the_manway_fix_leaves_the_ready_spot_within_1_cm_and_1_deg(episode):
+    summary = episode[0].summary
+    fixes = _errors(summary, "after manway fix")
+    assert len(fixes) == 3  # tray 0 twice (the start, at the manway), tray 1 once
+    before = _errors(summary, "before manway fix")
+    assert all(f["position_error"] < 0.01 and f["yaw_error"] < math.radians(0.5) for f in fixes)
+    assert sum(f["position_error"] for f in fixes) < sum(b["position_error"] for b in before)
+    ready = _errors(summary, "ready spot")
+    assert ready, summary["estimation"]
+    for error in ready:
+        assert error["position_error"] < 0.01 and error["yaw_error"] < math.radians(1.0), error
+
+
+@pytest.mark.slow
+def test_the_crossing_drifts_by_centimetres_and_the_new_trays_fix_resets_it(episode):
+    """The chain runs on the estimate; it drifts there (measured on the simulator backend:
+    3.3, 4.5, 4.9 mm after each), and tray 1's manway fix takes it back under 1 cm."""
+    summary = episode[0].summary
+    chain = [_errors(summary, f"after {name}")[0] for name in ("pre_down", "down", "post_down")]
+    assert all(e["position_error"] < 0.02 and e["yaw_error"] < math.radians(1.0) for e in chain)
+    fixed = [e for e in _errors(summary, "after manway fix") if e["tray"] == 1]
+    assert fixed and fixed[0]["position_error"] < 0.01, summary["estimation"]
+
+
+@pytest.mark.slow
+def test_the_log_holds_the_truth_beside_the_estimate_and_the_fixes(episode):
+    records = read_log(episode[0].out / "mission.mcap")
+    events = [e for e in records[topics.EVENT] if e["text"] == "estimate anchored"]
+    assert len(events) == 3
+    truth, states = records[topics.TRUTH], records[topics.STATE]
+    assert len(truth) > 100 * 100  # 100 Hz over more than 100 s
+    # the estimate the player ran on differs from the truth beside it, by millimetres
+    belief = {round(r["t"], 3): r["q"] for r in states}
+    gaps = [
+        math.dist(belief[round(r["t"], 3)][:2], r["q"][:2])
+        for r in truth
+        if round(r["t"], 3) in belief
+    ]
+    # (the robot's clock and the emulator's simulation time meet on fewer ticks than the
+    # simulator backend's: 785 in session 13)
+    assert len(gaps) > 500 and 0.0 < max(gaps) < 0.05
 
 
 @pytest.mark.slow
