@@ -63,11 +63,6 @@ class PlaybackMeter:
             )
             self.support = SupportMonitor(tuple(geoms), start_time=start_time)
 
-    @property
-    def contacts_sensed(self) -> bool:
-        """Whether the robot's contacts with the world are read (a simulator)."""
-        return self.sim is not None
-
     def restart(self, time: float) -> None:
         """Count contacts from episode time ``time`` [s] (the playback's real start)."""
         if self.contacts is not None and self.support is not None:

@@ -93,9 +93,9 @@ class PlaybackConfig:
 
     ``retarget`` None plays the joints as planned (no correction of the base's offset).
     ``anchor`` None plays the plan where the library put it; otherwise a transition's plan
-    (:data:`START_CORRECTED_KINDS`) is moved at the start onto the measured base, by at most these
-    limits
-    (:mod:`player.control.start_anchor`), and the retargeting takes out the rest.
+    (:data:`START_CORRECTED_KINDS`) is moved at the start onto the measured base, by at
+    most these limits (:mod:`player.control.start_anchor`), and the retargeting takes out
+    the rest.
     """
 
     gains: JointGains = TRANSITION_GAINS
